@@ -1,0 +1,2 @@
+//! Criterion benches of the rasterizer (filled in below).
+fn main() {}

@@ -1,0 +1,16 @@
+//! The `scanline` command: parses arguments, runs, prints errors. Exit code
+//! 0 on success, 1 on a failure, 2 on a usage error.
+
+fn main() -> std::process::ExitCode {
+    match scanline::cli::main(std::env::args_os()) {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(scanline::cli::Failure::Usage(message)) => {
+            eprint!("{message}");
+            std::process::ExitCode::from(2)
+        }
+        Err(scanline::cli::Failure::Run(err)) => {
+            eprintln!("scanline: error: {err}");
+            std::process::ExitCode::from(1)
+        }
+    }
+}

@@ -1,0 +1,99 @@
+//! Errors: one enum for every stage, whose messages name the file, line, key
+//! or flag (ARCHITECTURE.md "Habits" 4). The library never panics, prints or
+//! exits on bad input; it returns one of these.
+
+use std::path::PathBuf;
+
+/// Every way a render can fail. `Display` is one line that names where.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// A file could not be read or written.
+    #[error("{}: {message}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// What went wrong, from the OS.
+        message: String,
+    },
+    /// The scene file is not valid TOML.
+    #[error("{}: line {line}: invalid TOML: {message}", path.display())]
+    Toml {
+        /// The scene file.
+        path: PathBuf,
+        /// 1-based line of the syntax error.
+        line: usize,
+        /// The parser's message, on one line.
+        message: String,
+    },
+    /// A scene key is unknown, has the wrong type or an invalid value.
+    #[error("{}: `{key}`: {message}", path.display())]
+    SceneKey {
+        /// The scene file (or the .obj given instead of one).
+        path: PathBuf,
+        /// The dotted key, e.g. `camera.near` or `light[1].intensity`.
+        key: String,
+        /// What is wrong with it.
+        message: String,
+    },
+    /// An OBJ or MTL file is malformed at a known line.
+    #[error("{}: line {line}: {message}", path.display())]
+    Parse {
+        /// The model or material file.
+        path: PathBuf,
+        /// 1-based line.
+        line: usize,
+        /// What is wrong with it.
+        message: String,
+    },
+    /// A model file is malformed as a whole (no line to name).
+    #[error("{}: {message}", path.display())]
+    Model {
+        /// The model file.
+        path: PathBuf,
+        /// What is wrong with it.
+        message: String,
+    },
+    /// A command-line flag has an invalid value.
+    #[error("{flag}: {message}")]
+    Flag {
+        /// The flag, e.g. `--width`.
+        flag: String,
+        /// What is wrong with it.
+        message: String,
+    },
+    /// Encoding the image failed.
+    #[error("{}: cannot encode PNG: {message}", path.display())]
+    Encode {
+        /// The output file.
+        path: PathBuf,
+        /// The encoder's message.
+        message: String,
+    },
+    /// The preview window could not be opened or failed.
+    #[error("window: {0}")]
+    Window(String),
+}
+
+/// `Result` with this crate's [`Error`].
+pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+impl Error {
+    /// An I/O error on `path`.
+    pub fn io(path: impl Into<PathBuf>, err: &std::io::Error) -> Self {
+        Error::Io {
+            path: path.into(),
+            message: err.to_string(),
+        }
+    }
+}
+
+/// One warning (a fallback the contract allows, such as a missing MTL file);
+/// the caller decides how to show it.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Warning(pub String);
+
+impl std::fmt::Display for Warning {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}

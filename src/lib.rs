@@ -1,0 +1,56 @@
+//! scanline: an exact CPU scanline rasterizer. Wavefront OBJ models in,
+//! Phong-lit PNG images (or a live window) out, by the contract in
+//! `docs/scene.md`.
+//!
+//! ```text
+//! scene file / .obj
+//!   -> scene.rs      Scene: validated settings, camera, lights, models, spheres
+//!   -> mesh.rs       Mesh: positions, normals, polygons kept whole, materials
+//!   -> transform.rs  world_from_model (T*R*S*F), normal matrix, view_from_world, clip_from_view
+//!   -> prepare.rs    WorldFace (normal, centroid, material), triangulation, vertex normals, cull facts
+//!   -> clip.rs       ClipVertex: near/far + guard-band clipping in homogeneous space
+//!   -> raster/       Setup once a triangle; exact spans with the top-left rule; z-buffer
+//!        fixed.rs    sub-pixel newtype, snapping, exact integer division
+//!        plane.rs    a*x + b*y + c planes, perspective-correct interpolation
+//!        span.rs     the hot loops: depth test and store, then shading of winners
+//!   -> light.rs      phong(): the SCENE.md equation
+//!   -> sphere.rs     analytic spheres: screen bounds, ray-sphere per sample
+//!   -> render.rs     one frame: setups in draw order, bands in parallel, shaders
+//!   -> frame.rs      Frame: 8-bit RGB, row 0 on top
+//!   -> output.rs     PNG via image
+//! gen.rs             the generators of the bundled models/
+//! cli.rs             argument parsing (pure, testable); main.rs prints errors
+//! error.rs           one Error enum whose messages name the file, line, key or flag
+//! ```
+//!
+//! | stage | module | SCENE.md section |
+//! | --- | --- | --- |
+//! | scene | [`scene`] | Scene file (TOML) |
+//! | mesh | [`mesh`] | Normals (non-finite numbers), Lighting (MTL) |
+//! | transforms | [`transform`] | Placement; Camera and pixels |
+//! | world faces | [`prepare`] | Normals |
+//! | clipping | [`clip`] | Camera and pixels; Coverage and depth |
+//! | rasterizer | [`raster`] | Coverage and depth |
+//! | lighting | [`light`] | Lighting |
+//! | spheres | [`sphere`] | Scene file; Normals |
+//! | frame | [`render`], [`frame`], [`output`] | every section; Exactness of every shortcut |
+
+pub mod cli;
+pub mod clip;
+pub mod error;
+pub mod frame;
+pub mod gen;
+pub mod light;
+pub mod mesh;
+pub mod output;
+pub mod prepare;
+pub mod raster;
+pub mod render;
+pub mod scene;
+pub mod sphere;
+pub mod transform;
+
+pub use error::{Error, Result};
+pub use frame::Frame;
+pub use render::{render, Loaded, Options, Stats};
+pub use scene::Scene;

@@ -1,0 +1,382 @@
+//! Lighting: the Phong model of SCENE.md "Lighting", per RGB channel,
+//!
+//! ```text
+//! I = Ia*Ka + sum over lights of f_att(d) * Is * (Kd * max(0, N.L) + Ks * max(0, R.V)^n)
+//! ```
+//!
+//! with `R = 2 (N.L) N - L` written out (glam's `reflect` reflects an
+//! incident vector, which is `-R` here), `f_att = min(1, 1 / (c0 + c1 d + c2
+//! d^2))`, and the contract's edge cases: `f_att = 1` where the denominator is
+//! 0, no diffuse or specular from a light exactly at P, `0^0 = 1`.
+
+use glam::Vec3;
+
+use crate::scene::{Light, LightKind, Material};
+
+/// The lecture's cross product, written out:
+/// `(a x b) = (a.y b.z - a.z b.y, a.z b.x - a.x b.z, a.x b.y - a.y b.x)`.
+/// (The lecture's j component has a sign slip; this is the correct one.)
+pub fn cross(a: Vec3, b: Vec3) -> Vec3 {
+    Vec3::new(
+        a.y * b.z - a.z * b.y,
+        a.z * b.x - a.x * b.z,
+        a.x * b.y - a.y * b.x,
+    )
+}
+
+/// Phong's mirror direction `R = 2 (N.L) N - L` of unit `l` about unit `n`.
+pub fn reflect(l: Vec3, n: Vec3) -> Vec3 {
+    2.0 * n.dot(l) * n - l
+}
+
+/// `f_att = min(1, 1 / (c0 + c1 d + c2 d^2))`, and 1 where the denominator
+/// is 0.
+pub fn attenuation(c: [f32; 3], d: f32) -> f32 {
+    let denom = c[0] + c[1] * d + c[2] * d * d;
+    if denom > 0.0 {
+        (1.0 / denom).min(1.0)
+    } else {
+        1.0
+    }
+}
+
+/// Which terms a scene needs: each `false` is a term that is exactly zero
+/// or exactly one for every pixel, so skipping it cannot change a byte.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Terms {
+    /// Whether the specular term can be non-zero (some `Ks` > 0).
+    pub specular: bool,
+}
+
+impl Terms {
+    /// Every term evaluated (the reference setting for exactness tests).
+    pub const ALL: Terms = Terms { specular: true };
+}
+
+/// One light's contribution broken into the contract's quantities.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LightTerms {
+    /// Unit vector to the light (zero where the light is exactly at P).
+    pub l: Vec3,
+    /// `R = 2 (N.L) N - L`.
+    pub r: Vec3,
+    /// Distance to the light (infinite for a directional one).
+    pub d: f32,
+    /// The attenuation factor.
+    pub f_att: f32,
+    /// `N.L`.
+    pub n_dot_l: f32,
+    /// `R.V`.
+    pub r_dot_v: f32,
+    /// `f_att * Is * Kd * max(0, N.L)`.
+    pub diffuse: Vec3,
+    /// `f_att * Is * Ks * max(0, R.V)^n` (0 where `N.L <= 0`).
+    pub specular: Vec3,
+}
+
+/// The contribution of one light at point `p` with unit normal `n`, unit
+/// view vector `v`.
+pub fn light_terms(
+    light: &Light,
+    p: Vec3,
+    n: Vec3,
+    v: Vec3,
+    m: &Material,
+    terms: Terms,
+) -> LightTerms {
+    let (l, d, f_att) = match light.kind {
+        LightKind::Point(pos) => {
+            let to_light = pos - p;
+            let d = to_light.length();
+            let l = if d > 0.0 { to_light / d } else { Vec3::ZERO };
+            (l, d, attenuation(light.attenuation, d))
+        }
+        LightKind::Directional(dir) => (-dir.normalize(), f32::INFINITY, 1.0),
+    };
+    let n_dot_l = n.dot(l);
+    let r = reflect(l, n);
+    let r_dot_v = r.dot(v);
+    let scale = f_att * light.intensity;
+    let diffuse = scale * m.kd * n_dot_l.max(0.0);
+    let specular = if terms.specular && n_dot_l > 0.0 {
+        scale * m.ks * r_dot_v.max(0.0).powf(m.shininess)
+    } else {
+        Vec3::ZERO
+    };
+    LightTerms {
+        l,
+        r,
+        d,
+        f_att,
+        n_dot_l,
+        r_dot_v,
+        diffuse,
+        specular,
+    }
+}
+
+/// `I` before clamping, at point `p` with unit normal `n`, seen from `eye`.
+pub fn phong(
+    p: Vec3,
+    n: Vec3,
+    eye: Vec3,
+    m: &Material,
+    ambient: Vec3,
+    lights: &[Light],
+    terms: Terms,
+) -> Vec3 {
+    let v = (eye - p).normalize_or_zero();
+    let mut i = ambient * m.ka;
+    for light in lights {
+        let t = light_terms(light, p, n, v, m, terms);
+        i += t.diffuse + t.specular;
+    }
+    i
+}
+
+/// `I` clamped to [0, 1] (a NaN, which no valid input makes, becomes 0).
+pub fn clamp01(i: Vec3) -> Vec3 {
+    let c = |x: f32| if x > 0.0 { x.min(1.0) } else { 0.0 };
+    Vec3::new(c(i.x), c(i.y), c(i.z))
+}
+
+/// The 8-bit value of a clamped intensity: `floor(255 * I + 0.5)`.
+pub fn to_u8(i: f32) -> u8 {
+    let v = (255.0 * i + 0.5).floor();
+    if v >= 255.0 {
+        255
+    } else if v > 0.0 {
+        #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+        let b = v as u8;
+        b
+    } else {
+        0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const EPS: f32 = 1e-6;
+
+    fn white_light_at(p: Vec3, att: [f32; 3]) -> Light {
+        Light {
+            kind: LightKind::Point(p),
+            intensity: Vec3::ONE,
+            attenuation: att,
+        }
+    }
+
+    fn mat(ka: f32, kd: f32, ks: f32, n: f32) -> Material {
+        Material {
+            ka: Vec3::splat(ka),
+            kd: Vec3::splat(kd),
+            ks: Vec3::splat(ks),
+            shininess: n,
+        }
+    }
+
+    #[test]
+    fn cross_product_j_component_has_no_sign_slip() {
+        let a = Vec3::new(1.0, 2.0, 3.0);
+        let b = Vec3::new(4.0, 5.0, 6.0);
+        // j = a.z b.x - a.x b.z = 3*4 - 1*6 = 6 (the slip gives -6).
+        assert_eq!(cross(a, b), Vec3::new(-3.0, 6.0, -3.0));
+        assert_eq!(cross(Vec3::Z, Vec3::X), Vec3::Y);
+        assert_eq!(cross(a, b), a.cross(b));
+    }
+
+    #[test]
+    fn reflect_is_phongs_r_not_glams_incident_reflection() {
+        let n = Vec3::Y;
+        let l = Vec3::new(1.0, 1.0, 0.0).normalize();
+        let r = reflect(l, n);
+        assert!((r - Vec3::new(-1.0, 1.0, 0.0).normalize()).length() < EPS);
+        assert!((r + l.reflect(n)).length() < EPS, "glam's reflect is -R");
+    }
+
+    #[test]
+    fn lambert_kd_is_n_dot_l_with_clamp_at_zero() {
+        // N.L = cos 60 = 0.5; Kd = 0.8, Is = 1 -> 0.4
+        let n = Vec3::Y;
+        let p = Vec3::ZERO;
+        let lp = Vec3::new(3f32.sqrt(), 1.0, 0.0) * 10.0;
+        let m = mat(0.0, 0.8, 0.0, 1.0);
+        let i = phong(
+            p,
+            n,
+            Vec3::new(0.0, 5.0, 0.0),
+            &m,
+            Vec3::ZERO,
+            &[white_light_at(lp, [1.0, 0.0, 0.0])],
+            Terms::ALL,
+        );
+        assert!((i.x - 0.4).abs() < EPS, "{i}");
+        // A light below the surface gives no negative light.
+        let i = phong(
+            p,
+            n,
+            Vec3::Y,
+            &m,
+            Vec3::ZERO,
+            &[white_light_at(-lp, [1.0, 0.0, 0.0])],
+            Terms::ALL,
+        );
+        assert_eq!(i, Vec3::ZERO);
+    }
+
+    #[test]
+    fn ambient_plus_diffuse() {
+        let m = mat(0.5, 0.8, 0.0, 1.0);
+        let light = white_light_at(Vec3::new(0.0, 2.0, 0.0), [1.0, 0.0, 0.0]);
+        let i = phong(
+            Vec3::ZERO,
+            Vec3::Y,
+            Vec3::Y,
+            &m,
+            Vec3::splat(0.2),
+            &[light],
+            Terms::ALL,
+        );
+        // 0.2 * 0.5 + 1 * 0.8 * 1 = 0.9
+        assert!((i.x - 0.9).abs() < EPS, "{i}");
+    }
+
+    #[test]
+    fn attenuation_factor() {
+        assert_eq!(attenuation([1.0, 0.0, 0.0], 7.0), 1.0);
+        assert!(
+            (attenuation([0.0, 0.0, 1.0], 4.0) - 1.0 / 16.0).abs() < EPS,
+            "pure inverse square"
+        );
+        assert!(
+            (attenuation([0.0, 1.0, 0.0], 4.0) - 0.25).abs() < EPS,
+            "pure 1/d"
+        );
+        assert!((attenuation([1.0, 0.5, 0.25], 2.0) - 1.0 / 3.0).abs() < EPS);
+        assert_eq!(attenuation([0.0, 0.0, 1.0], 0.5), 1.0, "min(1, 4) = 1");
+        assert_eq!(attenuation([0.0, 1.0, 1.0], 0.0), 1.0, "denominator 0 -> 1");
+        // In the model: inverse square at d = 2 quarters the diffuse term.
+        let m = mat(0.0, 1.0, 0.0, 1.0);
+        let light = white_light_at(Vec3::new(0.0, 2.0, 0.0), [0.0, 0.0, 1.0]);
+        let i = phong(
+            Vec3::ZERO,
+            Vec3::Y,
+            Vec3::Y,
+            &m,
+            Vec3::ZERO,
+            &[light],
+            Terms::ALL,
+        );
+        assert!((i.x - 0.25).abs() < EPS, "{i}");
+    }
+
+    #[test]
+    fn specular_ks_r_dot_v_to_the_n() {
+        // L at 45 degrees in the xy plane, R mirrored; V at 30 degrees off R.
+        let n = Vec3::Y;
+        let lp = Vec3::new(-1.0, 1.0, 0.0) * 100.0;
+        let r = Vec3::new(1.0, 1.0, 0.0).normalize();
+        let ang = 30f32.to_radians();
+        // Rotate R by 30 degrees about z towards +y.
+        let v_dir = Vec3::new(
+            r.x * ang.cos() - r.y * ang.sin(),
+            r.x * ang.sin() + r.y * ang.cos(),
+            0.0,
+        );
+        let eye = v_dir * 10.0;
+        let m = mat(0.0, 0.0, 0.6, 8.0);
+        let i = phong(
+            Vec3::ZERO,
+            n,
+            eye,
+            &m,
+            Vec3::ZERO,
+            &[white_light_at(lp, [1.0, 0.0, 0.0])],
+            Terms::ALL,
+        );
+        let want = 0.6 * ang.cos().powf(8.0);
+        assert!((i.x - want).abs() < 1e-5, "{} vs {want}", i.x);
+        // No specular where N.L <= 0, even if R.V > 0.
+        let i = phong(
+            Vec3::ZERO,
+            n,
+            -eye,
+            &m,
+            Vec3::ZERO,
+            &[white_light_at(-lp, [1.0, 0.0, 0.0])],
+            Terms::ALL,
+        );
+        assert_eq!(i, Vec3::ZERO);
+        // 0^0 = 1: shininess 0 gives Ks wherever N.L > 0, even with R.V <= 0.
+        let m0 = mat(0.0, 0.0, 0.6, 0.0);
+        let i = phong(
+            Vec3::ZERO,
+            n,
+            Vec3::new(-1.0, 0.001, 0.0),
+            &m0,
+            Vec3::ZERO,
+            &[white_light_at(lp, [1.0, 0.0, 0.0])],
+            Terms::ALL,
+        );
+        assert!((i.x - 0.6).abs() < EPS, "{i}");
+    }
+
+    #[test]
+    fn the_full_sum_over_two_lights() {
+        let m = mat(0.5, 0.6, 0.4, 2.0);
+        let eye = Vec3::new(0.0, 4.0, 0.0);
+        let l1 = white_light_at(Vec3::new(0.0, 2.0, 0.0), [0.0, 0.0, 1.0]);
+        let l2 = Light {
+            kind: LightKind::Directional(Vec3::new(-1.0, -1.0, 0.0)),
+            intensity: Vec3::new(1.0, 0.5, 0.0),
+            attenuation: [1.0, 0.0, 0.0],
+        };
+        let i = phong(
+            Vec3::ZERO,
+            Vec3::Y,
+            eye,
+            &m,
+            Vec3::splat(0.1),
+            &[l1, l2],
+            Terms::ALL,
+        );
+        // Light 1: overhead, d = 2: f_att = 1/4; N.L = 1, R = N, R.V = 1.
+        let t1 = 0.25 * (0.6 + 0.4);
+        // Light 2: L = (1,1,0)/sqrt2, N.L = 1/sqrt2, R = (-1,1,0)/sqrt2,
+        // V = Y: R.V = 1/sqrt2.
+        let c = std::f32::consts::FRAC_1_SQRT_2;
+        let t2 = 0.6 * c + 0.4 * c * c;
+        let want = Vec3::new(0.05 + t1 + t2, 0.05 + t1 + 0.5 * t2, 0.05 + t1);
+        assert!((i - want).length() < 1e-5, "{i} vs {want}");
+    }
+
+    #[test]
+    fn light_at_the_point_gives_no_diffuse_or_specular() {
+        let m = mat(0.5, 0.8, 0.8, 4.0);
+        let light = white_light_at(Vec3::ZERO, [0.0, 1.0, 0.0]);
+        let i = phong(
+            Vec3::ZERO,
+            Vec3::Y,
+            Vec3::Y,
+            &m,
+            Vec3::splat(0.2),
+            &[light],
+            Terms::ALL,
+        );
+        assert!((i.x - 0.1).abs() < EPS);
+    }
+
+    #[test]
+    fn eight_bit_rounding_and_clamp() {
+        assert_eq!(to_u8(0.0), 0);
+        assert_eq!(to_u8(1.0), 255);
+        assert_eq!(to_u8(0.5), 128); // floor(127.5 + 0.5)
+        assert_eq!(to_u8(1.0 / 255.0 * 0.49), 0);
+        assert_eq!(
+            clamp01(Vec3::new(-1.0, 2.0, f32::NAN)),
+            Vec3::new(0.0, 1.0, 0.0)
+        );
+    }
+}

@@ -1,0 +1,659 @@
+//! Stage 2, the mesh: Wavefront OBJ and MTL loading (SCENE.md "Normals":
+//! non-finite numbers are errors; "Lighting": MTL keys with per-key
+//! fallback to the model's material).
+//!
+//! Polygons are kept whole (they are triangulated later, in world space, by
+//! [`crate::prepare`]). The parser is this crate's own rather than tobj's:
+//! tobj 4.0 reports no line numbers, accepts `nan` and `inf` silently,
+//! replaces a missing `vn` on one corner by the previous corner's normal and
+//! panics on an MTL colour with fewer than three numbers. tobj stays as the
+//! independent check of this parser (`tests/tobj_agrees.rs`).
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+use glam::Vec3;
+
+use crate::error::{Error, Result, Warning};
+use crate::scene::Material;
+
+/// One polygon corner: indices into [`Mesh::positions`] and [`Mesh::normals`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Corner {
+    /// Index of the position.
+    pub position: u32,
+    /// Index of the file's `vn`, if the corner gives one.
+    pub normal: Option<u32>,
+}
+
+/// One `f` line, in file order.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Polygon {
+    /// First corner in [`Mesh::corners`].
+    pub first: u32,
+    /// Number of corners, >= 3.
+    pub count: u32,
+    /// Index into [`Mesh::materials`].
+    pub material: u32,
+    /// 1-based line of the `f` in the file.
+    pub line: u32,
+}
+
+/// A loaded model in model space, file order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Mesh {
+    /// The OBJ file.
+    pub path: PathBuf,
+    /// Every `v`, in file order (after the optional `w` division).
+    pub positions: Vec<Vec3>,
+    /// Every `vn`, in file order (not normalised).
+    pub normals: Vec<Vec3>,
+    /// Every corner of every polygon.
+    pub corners: Vec<Corner>,
+    /// Every `f`, in file order.
+    pub polygons: Vec<Polygon>,
+    /// Resolved materials; index 0 is the model's own (for faces without
+    /// `usemtl`), the others one per material name the file uses.
+    pub materials: Vec<Material>,
+    /// Fallbacks taken (missing MTL file, material or key).
+    pub warnings: Vec<Warning>,
+}
+
+impl Mesh {
+    /// The corners of polygon `p`.
+    pub fn corners_of(&self, p: &Polygon) -> &[Corner] {
+        let start = p.first as usize;
+        &self.corners[start..start + p.count as usize]
+    }
+
+    /// Bounding box `(min, max)` of all the file's vertices.
+    pub fn bounds(&self) -> (Vec3, Vec3) {
+        self.positions.iter().fold(
+            (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
+            |(lo, hi), &p| (lo.min(p), hi.max(p)),
+        )
+    }
+
+    /// Loads an OBJ file and the MTL files it names. `fallback` is the
+    /// model's material from the scene.
+    pub fn load(path: &Path, fallback: &Material) -> Result<Mesh> {
+        let bytes = std::fs::read(path).map_err(|e| Error::io(path, &e))?;
+        let text = String::from_utf8_lossy(&bytes);
+        let base = path.parent().unwrap_or(Path::new(""));
+        Mesh::parse(&text, path, fallback, &mut |name: &str| {
+            let p = base.join(name);
+            std::fs::read(&p)
+                .map(|b| String::from_utf8_lossy(&b).into_owned())
+                .map_err(|e| format!("{}: {e}", p.display()))
+        })
+    }
+
+    /// Parses OBJ text. `read_mtl` returns the text of a named MTL file (or
+    /// why it cannot); the name is as written after `mtllib`.
+    pub fn parse(
+        text: &str,
+        path: &Path,
+        fallback: &Material,
+        read_mtl: &mut dyn FnMut(&str) -> std::result::Result<String, String>,
+    ) -> Result<Mesh> {
+        let err = |line: usize, message: String| Error::Parse {
+            path: path.to_path_buf(),
+            line,
+            message,
+        };
+        let mut mesh = Mesh {
+            path: path.to_path_buf(),
+            positions: Vec::new(),
+            normals: Vec::new(),
+            corners: Vec::new(),
+            polygons: Vec::new(),
+            materials: vec![*fallback],
+            warnings: Vec::new(),
+        };
+        let mut texcoords = 0usize;
+        let mut mtl_libs: Vec<(usize, String)> = Vec::new();
+        let mut material_names: Vec<String> = Vec::new();
+        let mut material_slot: HashMap<String, u32> = HashMap::new();
+        let mut current_material = 0u32;
+        // Positive indices may refer forward (some exporters do); they are
+        // checked once the whole file is read, against these lines.
+        let mut index_checks: Vec<(usize, u32, u32)> = Vec::new();
+
+        for (i, raw) in text.lines().enumerate() {
+            let line_no = i + 1;
+            let content = raw.split('#').next().unwrap_or("");
+            let mut words = content.split_whitespace();
+            let Some(keyword) = words.next() else {
+                continue;
+            };
+            match keyword {
+                "v" => {
+                    let nums = parse_numbers(words, line_no, &err, "v")?;
+                    if nums.len() < 3 {
+                        return Err(err(
+                            line_no,
+                            format!("`v` needs 3 coordinates, found {}", nums.len()),
+                        ));
+                    }
+                    let mut p = Vec3::new(nums[0], nums[1], nums[2]);
+                    if nums.len() == 4 {
+                        let w = nums[3];
+                        if w == 0.0 {
+                            return Err(err(line_no, "`v` has w = 0".into()));
+                        }
+                        p /= w;
+                        if !p.is_finite() {
+                            return Err(err(line_no, "`v` divided by its w is not finite".into()));
+                        }
+                    }
+                    mesh.positions.push(p);
+                }
+                "vn" => {
+                    let nums = parse_numbers(words, line_no, &err, "vn")?;
+                    if nums.len() < 3 {
+                        return Err(err(
+                            line_no,
+                            format!("`vn` needs 3 components, found {}", nums.len()),
+                        ));
+                    }
+                    mesh.normals.push(Vec3::new(nums[0], nums[1], nums[2]));
+                }
+                "vt" => {
+                    let nums = parse_numbers(words, line_no, &err, "vt")?;
+                    if nums.is_empty() {
+                        return Err(err(line_no, "`vt` needs at least 1 coordinate".into()));
+                    }
+                    texcoords += 1;
+                }
+                "f" | "fo" => {
+                    let first = u32::try_from(mesh.corners.len())
+                        .map_err(|_| err(line_no, "too many polygon corners".into()))?;
+                    for word in words {
+                        let corner =
+                            parse_corner(word, mesh.positions.len(), texcoords, mesh.normals.len())
+                                .map_err(|m| err(line_no, m))?;
+                        index_checks.push((
+                            line_no,
+                            corner.position,
+                            corner.normal.unwrap_or(u32::MAX),
+                        ));
+                        mesh.corners.push(corner);
+                    }
+                    let count = u32::try_from(mesh.corners.len()).unwrap_or(u32::MAX) - first;
+                    if count < 3 {
+                        return Err(err(
+                            line_no,
+                            format!("a face needs at least 3 vertices, found {count}"),
+                        ));
+                    }
+                    mesh.polygons.push(Polygon {
+                        first,
+                        count,
+                        material: current_material,
+                        line: u32::try_from(line_no).unwrap_or(u32::MAX),
+                    });
+                }
+                "usemtl" => {
+                    let name = content.trim_start()[keyword.len()..].trim().to_string();
+                    current_material = if name.is_empty() {
+                        0
+                    } else if let Some(&slot) = material_slot.get(&name) {
+                        slot
+                    } else {
+                        let slot = u32::try_from(material_names.len() + 1).unwrap_or(0);
+                        material_slot.insert(name.clone(), slot);
+                        material_names.push(name);
+                        slot
+                    };
+                }
+                "mtllib" => {
+                    let rest = content.trim_start()[keyword.len()..].trim();
+                    if !rest.is_empty() {
+                        mtl_libs.push((line_no, rest.to_string()));
+                    }
+                }
+                // Groups, objects, smoothing groups, lines, points, curves
+                // and everything else do not change what is drawn.
+                _ => {}
+            }
+        }
+
+        // Check every index against the whole file.
+        let (np, nn) = (mesh.positions.len(), mesh.normals.len());
+        for &(line, p, n) in &index_checks {
+            if p as usize >= np {
+                return Err(err(
+                    line,
+                    format!(
+                        "vertex index {} is out of range (the file has {np} vertices)",
+                        u64::from(p) + 1
+                    ),
+                ));
+            }
+            if n != u32::MAX && n as usize >= nn {
+                return Err(err(
+                    line,
+                    format!(
+                        "normal index {} is out of range (the file has {nn} normals)",
+                        u64::from(n) + 1
+                    ),
+                ));
+            }
+        }
+        if mesh.polygons.is_empty() {
+            return Err(Error::Model {
+                path: path.to_path_buf(),
+                message: if mesh.positions.is_empty() {
+                    "no vertices and no faces: not a usable OBJ model".into()
+                } else {
+                    format!("{} vertices but no faces (`f` lines)", mesh.positions.len())
+                },
+            });
+        }
+
+        // Materials: key by key from the MTL files, else the model's own.
+        let mut library: HashMap<String, MtlEntry> = HashMap::new();
+        for (line, name) in &mtl_libs {
+            let candidates: Vec<String> = std::iter::once(name.clone())
+                .chain(name.split_whitespace().map(str::to_string))
+                .collect();
+            let mut loaded = false;
+            let mut why = String::new();
+            for candidate in candidates
+                .iter()
+                .take(if name.contains(char::is_whitespace) {
+                    usize::MAX
+                } else {
+                    1
+                })
+            {
+                match read_mtl(candidate) {
+                    Ok(mtl_text) => {
+                        let mtl_path = path.parent().unwrap_or(Path::new("")).join(candidate);
+                        parse_mtl(&mtl_text, &mtl_path, &mut library, &mut mesh.warnings)?;
+                        loaded = true;
+                        if candidate == name {
+                            break;
+                        }
+                    }
+                    Err(e) => why = e,
+                }
+            }
+            if !loaded {
+                mesh.warnings.push(Warning(format!(
+                    "{}: line {line}: cannot read material library {name} ({why}); using the model's material",
+                    path.display()
+                )));
+            }
+        }
+        for name in &material_names {
+            let resolved = match library.get(name) {
+                None => {
+                    mesh.warnings.push(Warning(format!(
+                        "{}: material `{name}` is not defined in any MTL file; using the model's material",
+                        path.display()
+                    )));
+                    *fallback
+                }
+                Some(entry) => {
+                    let missing: Vec<&str> = [
+                        ("Ka", entry.ka.is_none()),
+                        ("Kd", entry.kd.is_none()),
+                        ("Ks", entry.ks.is_none()),
+                        ("Ns", entry.ns.is_none()),
+                    ]
+                    .into_iter()
+                    .filter_map(|(k, m)| m.then_some(k))
+                    .collect();
+                    if !missing.is_empty() {
+                        mesh.warnings.push(Warning(format!(
+                            "{}: material `{name}` has no {}; using the model's value",
+                            entry.path.display(),
+                            missing.join(", ")
+                        )));
+                    }
+                    Material {
+                        ka: entry.ka.unwrap_or(fallback.ka),
+                        kd: entry.kd.unwrap_or(fallback.kd),
+                        ks: entry.ks.unwrap_or(fallback.ks),
+                        shininess: entry.ns.unwrap_or(fallback.shininess),
+                    }
+                }
+            };
+            mesh.materials.push(resolved);
+        }
+        Ok(mesh)
+    }
+}
+
+/// Parses the numbers after a keyword; each must be a finite f32.
+fn parse_numbers<'a>(
+    words: impl Iterator<Item = &'a str>,
+    line: usize,
+    err: &dyn Fn(usize, String) -> Error,
+    keyword: &str,
+) -> Result<Vec<f32>> {
+    let mut out = Vec::with_capacity(4);
+    for w in words {
+        let x: f32 = w
+            .parse()
+            .map_err(|_| err(line, format!("`{keyword}`: cannot parse `{w}` as a number")))?;
+        if !x.is_finite() {
+            let why = if w.to_ascii_lowercase().contains("nan")
+                || w.to_ascii_lowercase().contains("inf")
+            {
+                "is not a finite number"
+            } else {
+                "overflows a 32-bit float"
+            };
+            return Err(err(line, format!("`{keyword}`: `{w}` {why}")));
+        }
+        out.push(x);
+    }
+    Ok(out)
+}
+
+/// Resolves one OBJ index (1-based, or negative relative to `count`
+/// elements read so far) to a 0-based one.
+fn resolve_index(text: &str, count: usize, what: &str) -> std::result::Result<u32, String> {
+    let i: i64 = text
+        .parse()
+        .map_err(|_| format!("cannot parse `{text}` as a {what} index"))?;
+    if i == 0 {
+        return Err(format!(
+            "{what} index 0 is invalid (OBJ indices start at 1)"
+        ));
+    }
+    let resolved = if i > 0 {
+        i - 1
+    } else {
+        let r = i64::try_from(count).unwrap_or(i64::MAX).saturating_add(i);
+        if r < 0 {
+            return Err(format!(
+                "{what} index {i} is out of range (only {count} defined before this line)"
+            ));
+        }
+        r
+    };
+    u32::try_from(resolved).map_err(|_| format!("{what} index {i} is out of range"))
+}
+
+/// Parses `v`, `v/vt`, `v//vn` or `v/vt/vn`.
+fn parse_corner(
+    word: &str,
+    np: usize,
+    nt: usize,
+    nn: usize,
+) -> std::result::Result<Corner, String> {
+    let mut parts = word.split('/');
+    let v = parts.next().unwrap_or("");
+    let vt = parts.next();
+    let vn = parts.next();
+    if parts.next().is_some() {
+        return Err(format!(
+            "`{word}` is not a face vertex (v, v/vt, v//vn or v/vt/vn)"
+        ));
+    }
+    let position = resolve_index(v, np, "vertex")?;
+    if let Some(t) = vt.filter(|t| !t.is_empty()) {
+        let t = resolve_index(t, nt, "texture")?;
+        if t as usize >= nt {
+            return Err(format!(
+                "texture index {} is out of range (the file has {nt} so far)",
+                u64::from(t) + 1
+            ));
+        }
+    }
+    let normal = match vn.filter(|n| !n.is_empty()) {
+        Some(n) => Some(resolve_index(n, nn, "normal")?),
+        None => None,
+    };
+    Ok(Corner { position, normal })
+}
+
+/// What one `newmtl` defines (only the keys the lighting uses).
+#[derive(Debug, Default)]
+struct MtlEntry {
+    path: PathBuf,
+    ka: Option<Vec3>,
+    kd: Option<Vec3>,
+    ks: Option<Vec3>,
+    ns: Option<f32>,
+}
+
+fn parse_mtl(
+    text: &str,
+    path: &Path,
+    library: &mut HashMap<String, MtlEntry>,
+    warnings: &mut Vec<Warning>,
+) -> Result<()> {
+    let mut current: Option<String> = None;
+    for (i, raw) in text.lines().enumerate() {
+        let line = i + 1;
+        let content = raw.split('#').next().unwrap_or("");
+        let mut words = content.split_whitespace();
+        let Some(keyword) = words.next() else {
+            continue;
+        };
+        if keyword == "newmtl" {
+            let name = content.trim_start()[keyword.len()..].trim().to_string();
+            library.entry(name.clone()).or_insert_with(|| MtlEntry {
+                path: path.to_path_buf(),
+                ..MtlEntry::default()
+            });
+            current = Some(name);
+            continue;
+        }
+        if !matches!(keyword, "Ka" | "Kd" | "Ks" | "Ns") {
+            continue;
+        }
+        let mut nums = Vec::new();
+        let mut broken = false;
+        for w in words {
+            if w == "spectral" || w == "xyz" {
+                broken = true;
+                break;
+            }
+            match w.parse::<f32>() {
+                Ok(x) if !x.is_finite() => {
+                    return Err(Error::Parse {
+                        path: path.to_path_buf(),
+                        line,
+                        message: format!("`{keyword}`: `{w}` is not a finite number"),
+                    })
+                }
+                Ok(x) if x < 0.0 => {
+                    return Err(Error::Parse {
+                        path: path.to_path_buf(),
+                        line,
+                        message: format!("`{keyword}`: {w} is negative"),
+                    })
+                }
+                Ok(x) => nums.push(x),
+                Err(_) => {
+                    broken = true;
+                    break;
+                }
+            }
+        }
+        let Some(entry) = current.as_ref().and_then(|n| library.get_mut(n)) else {
+            warnings.push(Warning(format!(
+                "{}: line {line}: `{keyword}` before any `newmtl`; ignored",
+                path.display()
+            )));
+            continue;
+        };
+        if broken || nums.is_empty() {
+            warnings.push(Warning(format!(
+                "{}: line {line}: cannot read `{keyword}`; ignored",
+                path.display()
+            )));
+            continue;
+        }
+        // "Ka r [g b]": g and b default to r.
+        let colour = || {
+            Vec3::new(
+                nums[0],
+                *nums.get(1).unwrap_or(&nums[0]),
+                *nums.get(2).unwrap_or(&nums[0]),
+            )
+        };
+        match keyword {
+            "Ka" => entry.ka = Some(colour()),
+            "Kd" => entry.kd = Some(colour()),
+            "Ks" => entry.ks = Some(colour()),
+            _ => entry.ns = Some(nums[0]),
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse_with(obj: &str, mtl: Option<&str>) -> Result<Mesh> {
+        let mtl = mtl.map(str::to_string);
+        Mesh::parse(
+            obj,
+            Path::new("m.obj"),
+            &Material::MODEL_DEFAULT,
+            &mut |_| mtl.clone().ok_or_else(|| "missing".to_string()),
+        )
+    }
+
+    fn parse(obj: &str) -> Result<Mesh> {
+        parse_with(obj, None)
+    }
+
+    fn err(obj: &str) -> String {
+        parse(obj).err().map(|e| e.to_string()).unwrap_or_default()
+    }
+
+    #[test]
+    fn every_index_form_and_negative_indices() {
+        let m = parse("v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvn 0 0 1\nf 1 2 3\nf 1/1 2/1 3/1\nf 1//1 2//1 3//1\nf 1/1/1 2/1/1 3/1/1\nf -3 -2 -1\nf -3//-1 -2//-1 -1//-1\n").unwrap();
+        assert_eq!(m.polygons.len(), 6);
+        for p in &m.polygons {
+            let ids: Vec<u32> = m.corners_of(p).iter().map(|c| c.position).collect();
+            assert_eq!(ids, vec![0, 1, 2]);
+        }
+        assert_eq!(m.corners_of(&m.polygons[2])[0].normal, Some(0));
+        assert_eq!(m.corners_of(&m.polygons[0])[0].normal, None);
+        assert_eq!(m.polygons[5].line, 11);
+    }
+
+    #[test]
+    fn polygons_stay_whole_and_w_divides() {
+        let m = parse("v 0 0 0 2\nv 2 0 0 2\nv 2 2 0\nv 0 2 0\nf 1 2 3 4\n").unwrap();
+        assert_eq!(m.polygons[0].count, 4);
+        assert_eq!(m.positions[1], Vec3::new(1.0, 0.0, 0.0));
+    }
+
+    #[test]
+    fn bad_input_names_the_line() {
+        let cases = [
+            (
+                "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 4\n",
+                "m.obj: line 4: vertex index 4 is out of range",
+            ),
+            (
+                "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 0 1 2\n",
+                "line 4: vertex index 0 is invalid",
+            ),
+            (
+                "v 0 0 0\nv 1 0 0\nv 0 1 0\nf -4 1 2\n",
+                "line 4: vertex index -4 is out of range",
+            ),
+            (
+                "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1//1 2//1 3//1\n",
+                "line 4: normal index 1 is out of range",
+            ),
+            (
+                "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2\n",
+                "line 4: a face needs at least 3 vertices",
+            ),
+            ("v 0 0 nan\n", "line 1: `v`: `nan` is not a finite number"),
+            ("v 0 0 inf\n", "line 1: `v`: `inf` is not a finite number"),
+            (
+                "v 0 0 1e39\n",
+                "line 1: `v`: `1e39` overflows a 32-bit float",
+            ),
+            ("v 0 0 zero\n", "line 1: `v`: cannot parse `zero`"),
+            ("v 0 0\n", "line 1: `v` needs 3 coordinates"),
+            ("vn 0 nan 0\n", "line 1: `vn`"),
+            (
+                "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1/x 2 3\n",
+                "line 4: cannot parse `x` as a texture index",
+            ),
+            (
+                "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1/1 2 3\n",
+                "line 4: texture index 1 is out of range",
+            ),
+            ("", "m.obj: no vertices and no faces"),
+            ("# only a comment\n", "no vertices and no faces"),
+            ("v 0 0 0\n", "1 vertices but no faces"),
+        ];
+        for (obj, want) in cases {
+            let got = err(obj);
+            assert!(got.contains(want), "{obj:?} gave {got:?}, wanted {want:?}");
+        }
+    }
+
+    #[test]
+    fn forward_references_are_allowed_when_the_vertex_exists() {
+        let m = parse("f 1 2 3\nv 0 0 0\nv 1 0 0\nv 0 1 0\n").unwrap();
+        assert_eq!(m.polygons.len(), 1);
+    }
+
+    #[test]
+    fn materials_fall_back_key_by_key_with_warnings() {
+        let obj = "mtllib a.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nusemtl red\nf 1 2 3\nusemtl nothere\nf 1 2 3\nusemtl red\nf 1 2 3\n";
+        let mtl = "newmtl red\nKd 1 0 0 # comment\nKs 0.25\n";
+        let m = parse_with(obj, Some(mtl)).unwrap();
+        let mats: Vec<u32> = m.polygons.iter().map(|p| p.material).collect();
+        assert_eq!(mats, vec![0, 1, 2, 1]);
+        let red = m.materials[1];
+        assert_eq!(red.kd, Vec3::X);
+        assert_eq!(red.ks, Vec3::splat(0.25));
+        assert_eq!(red.ka, Material::MODEL_DEFAULT.ka);
+        assert_eq!(red.shininess, Material::MODEL_DEFAULT.shininess);
+        assert_eq!(m.materials[2], Material::MODEL_DEFAULT);
+        assert!(
+            m.warnings.iter().any(|w| w.0.contains("has no Ka, Ns")),
+            "{:?}",
+            m.warnings
+        );
+        assert!(m
+            .warnings
+            .iter()
+            .any(|w| w.0.contains("`nothere` is not defined")));
+    }
+
+    #[test]
+    fn missing_mtl_is_a_warning_and_bad_mtl_numbers_are_errors() {
+        let obj = "mtllib a.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl red\nf 1 2 3\n";
+        let m = parse_with(obj, None).unwrap();
+        assert!(m
+            .warnings
+            .iter()
+            .any(|w| w.0.contains("cannot read material library a.mtl")));
+        assert_eq!(m.materials[1], Material::MODEL_DEFAULT);
+        let e = parse_with(obj, Some("newmtl red\nKd 1 nan 0\n"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("a.mtl: line 2: `Kd`: `nan` is not a finite number"),
+            "{e}"
+        );
+        let e = parse_with(obj, Some("newmtl red\n\nNs -3\n"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("a.mtl: line 3: `Ns`: -3 is negative"), "{e}");
+        let m = parse_with(obj, Some("newmtl red\nKd one two\n")).unwrap();
+        assert!(m
+            .warnings
+            .iter()
+            .any(|w| w.0.contains("line 2: cannot read `Kd`")));
+    }
+}

@@ -1,0 +1,58 @@
+//! Output: PNG files through `image` (PNG only), written to a temporary
+//! file beside the target and renamed, so a failure never leaves a partial
+//! image behind.
+
+use std::path::Path;
+
+use crate::error::{Error, Result};
+use crate::frame::Frame;
+
+/// Encodes `frame` as an 8-bit RGB PNG.
+pub fn encode_png(frame: &Frame) -> std::result::Result<Vec<u8>, String> {
+    let mut bytes = Vec::new();
+    let encoder = image::codecs::png::PngEncoder::new(&mut bytes);
+    image::ImageEncoder::write_image(
+        encoder,
+        &frame.rgb,
+        frame.width,
+        frame.height,
+        image::ExtendedColorType::Rgb8,
+    )
+    .map_err(|e| e.to_string())?;
+    Ok(bytes)
+}
+
+/// Writes `frame` to `path` as PNG, atomically.
+pub fn write_png(frame: &Frame, path: &Path) -> Result<()> {
+    let bytes = encode_png(frame).map_err(|message| Error::Encode {
+        path: path.to_path_buf(),
+        message,
+    })?;
+    let file_name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let tmp = path.with_file_name(format!(".{file_name}.{}.tmp", std::process::id()));
+    if let Err(e) = std::fs::write(&tmp, &bytes) {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(Error::io(path, &e));
+    }
+    std::fs::rename(&tmp, path).map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        Error::io(path, &e)
+    })
+}
+
+/// Reads a PNG back as a frame (for tests and comparisons).
+pub fn read_png(path: &Path) -> Result<Frame> {
+    let img = image::open(path).map_err(|e| Error::Io {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    })?;
+    let rgb = img.to_rgb8();
+    Ok(Frame {
+        width: rgb.width(),
+        height: rgb.height(),
+        rgb: rgb.into_raw(),
+    })
+}

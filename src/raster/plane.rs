@@ -1,0 +1,89 @@
+//! Planes `v(px, py) = v0 + a (px - x0) + b (py - y0)` through the three
+//! snapped vertices of a triangle (SCENE.md "Coverage and depth": depth and
+//! every interpolated value are planes through the snapped positions).
+//!
+//! Perspective-correct interpolation uses two of them: `1/w` and `u/w` are
+//! affine in screen space, so `u = (u/w) / (1/w)` at any pixel. Every value
+//! is a pure function of the plane and the point: nothing is carried from
+//! pixel to pixel, so bands and threads cannot change a byte.
+
+/// An affine function of pixel coordinates, anchored at a vertex.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Plane {
+    /// Value at the anchor.
+    pub v0: f32,
+    /// d/dpx.
+    pub a: f32,
+    /// d/dpy.
+    pub b: f32,
+    /// Anchor x, pixels.
+    pub x0: f32,
+    /// Anchor y, pixels.
+    pub y0: f32,
+}
+
+impl Plane {
+    /// The plane through `(x[i], y[i], v[i])` (pixels). The vertices are
+    /// taken in a canonical order (by position) so that the same triangle
+    /// given in any vertex order gives the same bits. A degenerate triangle
+    /// gives the constant plane `v[0]`.
+    pub fn through(x: [f64; 3], y: [f64; 3], v: [f64; 3]) -> Plane {
+        let mut order = [0usize, 1, 2];
+        order.sort_by(|&i, &j| x[i].total_cmp(&x[j]).then(y[i].total_cmp(&y[j])));
+        let [i0, i1, i2] = order;
+        let (dx1, dy1, dv1) = (x[i1] - x[i0], y[i1] - y[i0], v[i1] - v[i0]);
+        let (dx2, dy2, dv2) = (x[i2] - x[i0], y[i2] - y[i0], v[i2] - v[i0]);
+        let det = dx1 * dy2 - dx2 * dy1;
+        let (a, b) = if det == 0.0 {
+            (0.0, 0.0)
+        } else {
+            ((dv1 * dy2 - dv2 * dy1) / det, (dv2 * dx1 - dv1 * dx2) / det)
+        };
+        #[allow(clippy::cast_possible_truncation)]
+        Plane {
+            v0: v[i0] as f32,
+            a: a as f32,
+            b: b as f32,
+            x0: x[i0] as f32,
+            y0: y[i0] as f32,
+        }
+    }
+
+    /// The value at the start of row `py`, before the x term.
+    #[inline]
+    pub fn row(&self, py: f32) -> f32 {
+        self.v0 + self.b * (py - self.y0)
+    }
+
+    /// The value at `px` given [`Plane::row`] of its row.
+    #[inline]
+    pub fn at_row(&self, row: f32, px: f32) -> f32 {
+        row + self.a * (px - self.x0)
+    }
+
+    /// The value at a point.
+    #[inline]
+    pub fn at(&self, px: f32, py: f32) -> f32 {
+        self.at_row(self.row(py), px)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn plane_reproduces_its_vertices_and_is_order_independent() {
+        let x = [1.0, 9.0, 3.0];
+        let y = [2.0, 4.0, 8.0];
+        let v = [0.5, 0.25, 1.0];
+        let p = Plane::through(x, y, v);
+        for i in 0..3 {
+            #[allow(clippy::cast_possible_truncation)]
+            let got = p.at(x[i] as f32, y[i] as f32);
+            assert!((got - v[i] as f32).abs() < 1e-6, "{got}");
+        }
+        let q = Plane::through([x[2], x[0], x[1]], [y[2], y[0], y[1]], [v[2], v[0], v[1]]);
+        assert_eq!(p, q);
+    }
+}

@@ -1,0 +1,157 @@
+//! The hot loops: for each sample row of a band, the exact span of the
+//! triangle, the depth plane evaluated at each sample centre, a strict
+//! nearer-than test (so of two equal depths the earlier triangle keeps the
+//! sample: SCENE.md "Coverage and depth"), and a store. Shading happens
+//! afterwards, once a sample, for the winner only ([`Band::resolve`]).
+
+use glam::Vec3;
+
+use super::{Grid, Setup};
+use crate::light::{clamp01, to_u8};
+
+/// Marks a sample no triangle covers.
+pub const NONE: u32 = u32::MAX;
+
+/// What colours a visible sample: one implementation per shading mode,
+/// chosen once a draw and monomorphised below it.
+pub trait Shader: Sync {
+    /// The colour (before clamping) of sample `(px, py)` (pixel
+    /// coordinates) won by surface `id`: a triangle's index in the frame's
+    /// setup list, or past its end a sphere.
+    fn shade(&self, id: u32, px: f32, py: f32) -> Vec3;
+}
+
+/// The samples of a band of whole pixel rows: depth (`1/w`, 0 = nothing)
+/// and the winning triangle's index in the frame's setup list.
+#[derive(Debug, Default, Clone)]
+pub struct Band {
+    /// First sample row.
+    pub row0: i64,
+    /// Sample rows held.
+    pub rows: i64,
+    /// Sample columns.
+    pub cols: i64,
+    /// `1/w` of the nearest surface so far.
+    pub depth: Vec<f32>,
+    /// Index of its setup, or [`NONE`].
+    pub id: Vec<u32>,
+    /// Colour per sample, used only when shading is not deferred.
+    pub color: Vec<Vec3>,
+}
+
+/// Counters of one band's work.
+#[derive(Debug, Default, Clone, Copy, PartialEq, Eq)]
+pub struct BandStats {
+    /// Samples inside some triangle (depth tests made).
+    pub tested: u64,
+    /// Samples that passed the depth test (stores).
+    pub written: u64,
+}
+
+impl Band {
+    /// Resizes and clears the band for sample rows `row0..row0 + rows`.
+    pub fn reset(&mut self, row0: i64, rows: i64, cols: i64, immediate: bool) {
+        self.row0 = row0;
+        self.rows = rows;
+        self.cols = cols;
+        let n = usize::try_from(rows * cols).unwrap_or(0);
+        self.depth.clear();
+        self.depth.resize(n, 0.0);
+        self.id.clear();
+        self.id.resize(n, NONE);
+        self.color.clear();
+        if immediate {
+            self.color.resize(n, Vec3::ZERO);
+        }
+    }
+
+    /// Depth-tests and stores every sample of `setup` in this band; with
+    /// `immediate`, shades each stored sample at once (the shortcut-off
+    /// twin of deferred shading).
+    #[inline]
+    pub fn draw<S: Shader>(
+        &mut self,
+        grid: &Grid,
+        setups: &[Setup],
+        index: u32,
+        immediate: Option<&S>,
+        stats: &mut BandStats,
+    ) {
+        let setup = &setups[index as usize];
+        let r_lo = setup.rows.0.max(self.row0);
+        let r_hi = setup.rows.1.min(self.row0 + self.rows - 1);
+        for r in r_lo..=r_hi {
+            let Some((c_lo, c_hi)) = setup.span(r) else {
+                continue;
+            };
+            let py = grid.coord(r);
+            let row_depth = setup.inv_w.row(py);
+            let base = usize::try_from((r - self.row0) * self.cols).unwrap_or(0);
+            let (lo, hi) = (
+                usize::try_from(c_lo).unwrap_or(0),
+                usize::try_from(c_hi).unwrap_or(0),
+            );
+            let depth = &mut self.depth[base + lo..=base + hi];
+            let id = &mut self.id[base + lo..=base + hi];
+            stats.tested += (hi - lo + 1) as u64;
+            for (k, (d, i)) in depth.iter_mut().zip(id.iter_mut()).enumerate() {
+                let c = c_lo + k as i64;
+                let z = setup.inv_w.at_row(row_depth, grid.coord(c));
+                if z > *d {
+                    *d = z;
+                    *i = index;
+                    stats.written += 1;
+                    if let Some(shader) = immediate {
+                        self.color[base + lo + k] = shader.shade(index, grid.coord(c), py);
+                    }
+                }
+            }
+        }
+    }
+
+    /// Shades the winning sample of every position (or takes the colour
+    /// already shaded) and averages each pixel's samples into 8-bit RGB,
+    /// writing `rgb` (the band's pixel rows, 3 bytes a pixel).
+    pub fn resolve<S: Shader>(
+        &self,
+        grid: &Grid,
+        shader: &S,
+        background: Vec3,
+        rgb: &mut [u8],
+        shaded: &mut u64,
+    ) {
+        let s = i64::from(grid.samples);
+        let width = self.cols / s;
+        let pixel_rows = self.rows / s;
+        #[allow(clippy::cast_precision_loss)]
+        let inv_count = 1.0 / (s * s) as f32;
+        let immediate = !self.color.is_empty();
+        for pj in 0..pixel_rows {
+            for pi in 0..width {
+                let mut sum = Vec3::ZERO;
+                for b in 0..s {
+                    let r = pj * s + b;
+                    for a in 0..s {
+                        let c = pi * s + a;
+                        let idx = usize::try_from(r * self.cols + c).unwrap_or(0);
+                        let id = self.id[idx];
+                        let colour = if id == NONE {
+                            background
+                        } else if immediate {
+                            self.color[idx]
+                        } else {
+                            *shaded += 1;
+                            shader.shade(id, grid.coord(c), grid.coord(self.row0 + r))
+                        };
+                        sum += clamp01(colour);
+                    }
+                }
+                let mean = if s == 1 { sum } else { sum * inv_count };
+                let o = usize::try_from((pj * width + pi) * 3).unwrap_or(0);
+                rgb[o] = to_u8(mean.x);
+                rgb[o + 1] = to_u8(mean.y);
+                rgb[o + 2] = to_u8(mean.z);
+            }
+        }
+    }
+}

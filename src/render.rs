@@ -1,0 +1,666 @@
+//! The pipeline of one frame: cull decision, transform to clip space, clip,
+//! project and snap, triangle setup in draw order, binning into horizontal
+//! bands, then per band (in parallel) the depth pass and the shading of the
+//! winners (SCENE.md, all sections; "Exactness of every shortcut" for the
+//! [`Options`]).
+
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::OnceLock;
+
+use glam::{DMat4, DVec4, Vec3};
+use rayon::prelude::*;
+
+use crate::clip::{clip_triangle, ClipOutcome, ClipVertex, ClipVolume, ATTRS};
+use crate::error::{Result, Warning};
+use crate::frame::Frame;
+use crate::light::{clamp01, phong, Terms};
+use crate::mesh::Mesh;
+use crate::prepare::{prepare, WorldModel};
+use crate::raster::fixed::SubPx;
+use crate::raster::plane::Plane;
+use crate::raster::span::{Band, BandStats, Shader};
+use crate::raster::{setup, Grid, ScreenVertex, Setup};
+use crate::scene::{Cull, Material, Scene, Shading};
+use crate::sphere;
+use crate::transform;
+
+/// Switches for every shortcut, so a test can turn each off and compare
+/// bytes; and the thread and band layout, which must not change a byte.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Options {
+    /// Worker threads; 0 uses rayon's default (all cores).
+    pub threads: usize,
+    /// Pixel rows per band; 0 picks a size from the thread count and memory.
+    pub band_rows: u32,
+    /// Shade only the sample that wins, after the depth pass (else shade
+    /// every sample that passes the depth test when it passes).
+    pub deferred: bool,
+    /// Flat: compute a face's colour only when it wins a sample (else every
+    /// face's colour up front).
+    pub lazy_flat: bool,
+    /// `cull = "auto"` may cull back faces where that is proven safe.
+    pub auto_cull: bool,
+    /// Skip lighting terms that are zero for the whole scene.
+    pub skip_terms: bool,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Options {
+            threads: 0,
+            band_rows: 0,
+            deferred: true,
+            lazy_flat: true,
+            auto_cull: true,
+            skip_terms: true,
+        }
+    }
+}
+
+impl Options {
+    /// Every shortcut off, one thread, one band: the slow twin that exact
+    /// tests compare against.
+    pub const NO_SHORTCUTS: Options = Options {
+        threads: 1,
+        band_rows: u32::MAX,
+        deferred: false,
+        lazy_flat: false,
+        auto_cull: false,
+        skip_terms: false,
+    };
+}
+
+/// Counters of one frame.
+#[derive(Debug, Default, Clone, Copy, PartialEq, Eq)]
+pub struct Stats {
+    /// Triangles of all models (after polygon triangulation).
+    pub triangles_in: u64,
+    /// Back faces not drawn.
+    pub culled: u64,
+    /// Triangles cut by the near, far or guard-band planes.
+    pub clipped: u64,
+    /// Triangles outside the clip volume, or covering no sample.
+    pub rejected: u64,
+    /// Triangles set up and drawn.
+    pub drawn: u64,
+    /// Samples inside a triangle (depth tests).
+    pub samples_tested: u64,
+    /// Depth tests passed.
+    pub samples_written: u64,
+    /// Samples shaded.
+    pub samples_shaded: u64,
+    /// Flat face colours computed.
+    pub faces_shaded: u64,
+}
+
+/// A scene with its meshes loaded.
+#[derive(Debug, Clone)]
+pub struct Loaded {
+    /// The scene.
+    pub scene: Scene,
+    /// One mesh per `[[model]]`.
+    pub meshes: Vec<Mesh>,
+    /// Fallbacks taken while loading.
+    pub warnings: Vec<Warning>,
+}
+
+impl Loaded {
+    /// Loads every model of `scene`.
+    pub fn new(scene: Scene) -> Result<Loaded> {
+        let mut meshes = Vec::with_capacity(scene.models.len());
+        let mut warnings = Vec::new();
+        for spec in &scene.models {
+            let mesh = Mesh::load(&spec.path, &spec.material)?;
+            warnings.extend(mesh.warnings.iter().cloned());
+            meshes.push(mesh);
+        }
+        Ok(Loaded {
+            scene,
+            meshes,
+            warnings,
+        })
+    }
+
+    /// Loads a scene file or a bare `.obj`.
+    pub fn from_path(path: &std::path::Path) -> Result<Loaded> {
+        Loaded::new(Scene::load(path)?)
+    }
+}
+
+/// The models placed in the world: independent of camera and image size.
+#[derive(Debug, Clone)]
+pub struct World {
+    /// One per `[[model]]`.
+    pub models: Vec<WorldModel>,
+    /// Whether vertex normals were computed.
+    pub vertex_normals: bool,
+}
+
+impl World {
+    /// Places every model; vertex normals only if `vertex_normals`.
+    pub fn new(loaded: &Loaded, vertex_normals: bool) -> World {
+        World {
+            models: loaded
+                .scene
+                .models
+                .iter()
+                .zip(&loaded.meshes)
+                .map(|(spec, mesh)| prepare(spec, mesh, vertex_normals))
+                .collect(),
+            vertex_normals,
+        }
+    }
+
+    /// Whether `shading` needs vertex normals.
+    pub fn needs_vertex_normals(shading: Shading) -> bool {
+        matches!(shading, Shading::Gouraud | Shading::Phong)
+    }
+}
+
+/// Renders `loaded` (placing its models first).
+pub fn render(loaded: &Loaded, options: &Options) -> (Frame, Stats) {
+    let world = World::new(loaded, World::needs_vertex_normals(loaded.scene.shading));
+    render_world(&loaded.scene, &world, options)
+}
+
+/// Which triangle of which face a setup came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Draw {
+    /// Model index.
+    pub model: u32,
+    /// Face index within the model.
+    pub face: u32,
+}
+
+/// Everything the bands share: setups in draw order, their attribute
+/// planes and origins.
+struct Frameset {
+    setups: Vec<Setup>,
+    attrs: Vec<Plane>,
+    draws: Vec<Draw>,
+}
+
+/// Whether back faces of `model` can be culled without changing the image:
+/// a closed, outward-oriented mesh entirely beyond the near plane (so the
+/// eye is outside it and no cut shows its inside).
+pub fn auto_cull_is_safe(model: &WorldModel, clip_from_world: &DMat4, near: f64) -> bool {
+    model.closed_outward
+        && model
+            .positions
+            .iter()
+            .all(|p| (*clip_from_world * p.as_dvec3().extend(1.0)).w > near)
+}
+
+/// The scene's shading terms that can be non-zero.
+pub fn needed_terms(scene: &Scene, world: &World) -> Terms {
+    let ks_used = world
+        .models
+        .iter()
+        .flat_map(|m| m.materials.iter())
+        .chain(scene.spheres.iter().map(|s| &s.material))
+        .any(|m| m.ks.max_element() > 0.0);
+    Terms {
+        specular: ks_used && !scene.lights.is_empty(),
+    }
+}
+
+/// Renders a placed world.
+pub fn render_world(scene: &Scene, world: &World, options: &Options) -> (Frame, Stats) {
+    let run = || render_inner(scene, world, options);
+    if options.threads == 0 {
+        return run();
+    }
+    match rayon::ThreadPoolBuilder::new()
+        .num_threads(options.threads)
+        .build()
+    {
+        Ok(pool) => pool.install(run),
+        Err(_) => run(),
+    }
+}
+
+fn render_inner(scene: &Scene, world: &World, options: &Options) -> (Frame, Stats) {
+    let grid = Grid::new(scene.width, scene.height, scene.samples);
+    let clip_from_world = transform::clip_from_world(&scene.camera, scene.width, scene.height);
+    let terms = if options.skip_terms {
+        needed_terms(scene, world)
+    } else {
+        Terms::ALL
+    };
+    let ctx = ShadeContext {
+        scene,
+        world,
+        terms,
+    };
+    let mut stats = Stats::default();
+    let set = build_setups(&ctx, &grid, &clip_from_world, options, &mut stats);
+    let mut frame = Frame::new(scene.width, scene.height);
+    let spheres = sphere::prepare_spheres(scene, &clip_from_world);
+    let base = Surfaces {
+        setups: &set.setups,
+        attrs: &set.attrs,
+        draws: &set.draws,
+        ctx: &ctx,
+    };
+    let bands = Bands {
+        grid: &grid,
+        setups: &set.setups,
+        spheres: &spheres,
+        scene,
+        options,
+    };
+    match scene.shading {
+        Shading::Flat => {
+            let face_base = face_bases(world);
+            let total = face_base.last().copied().unwrap_or(0) as usize;
+            let cache: Vec<OnceLock<Vec3>> = (0..total * 2).map(|_| OnceLock::new()).collect();
+            let shader = FlatShader {
+                s: base,
+                face_base: &face_base,
+                cache: &cache,
+                computed: AtomicU64::new(0),
+            };
+            if !options.lazy_flat {
+                shader.precompute_all();
+            }
+            bands.run(
+                &sphere::WithSpheres::new(&shader, &spheres, &ctx, set.setups.len()),
+                &mut frame,
+                &mut stats,
+            );
+            stats.faces_shaded = shader.computed.load(Ordering::Relaxed);
+        }
+        Shading::Faceted => {
+            let shader = PixelShader::<false> { s: base };
+            bands.run(
+                &sphere::WithSpheres::new(&shader, &spheres, &ctx, set.setups.len()),
+                &mut frame,
+                &mut stats,
+            );
+        }
+        Shading::Phong => {
+            let shader = PixelShader::<true> { s: base };
+            bands.run(
+                &sphere::WithSpheres::new(&shader, &spheres, &ctx, set.setups.len()),
+                &mut frame,
+                &mut stats,
+            );
+        }
+        Shading::Gouraud => {
+            let shader = GouraudShader { s: base };
+            bands.run(
+                &sphere::WithSpheres::new(&shader, &spheres, &ctx, set.setups.len()),
+                &mut frame,
+                &mut stats,
+            );
+        }
+    }
+    (frame, stats)
+}
+
+/// Prefix sums of face counts, for a flat index over all models' faces.
+fn face_bases(world: &World) -> Vec<u32> {
+    let mut out = Vec::with_capacity(world.models.len() + 1);
+    let mut acc = 0u32;
+    out.push(0);
+    for m in &world.models {
+        acc = acc.saturating_add(u32::try_from(m.faces.len()).unwrap_or(u32::MAX));
+        out.push(acc);
+    }
+    out
+}
+
+/// What every shader needs of the scene.
+pub struct ShadeContext<'a> {
+    /// The scene (camera, lights, ambient).
+    pub scene: &'a Scene,
+    /// The placed models.
+    pub world: &'a World,
+    /// Terms that can be non-zero.
+    pub terms: Terms,
+}
+
+impl ShadeContext<'_> {
+    /// Unclamped `I` at `p` with unit normal `n` and material `m`.
+    #[inline]
+    pub fn phong(&self, p: Vec3, n: Vec3, m: &Material) -> Vec3 {
+        phong(
+            p,
+            n,
+            self.scene.camera.eye,
+            m,
+            self.scene.ambient,
+            &self.scene.lights,
+            self.terms,
+        )
+    }
+
+    fn material(&self, d: Draw) -> &Material {
+        let model = &self.world.models[d.model as usize];
+        let face = &model.faces[d.face as usize];
+        &model.materials[face.material as usize]
+    }
+}
+
+/// The attributes a shading mode carries through clipping for one corner.
+fn corner_attrs(
+    ctx: &ShadeContext<'_>,
+    model: &WorldModel,
+    corner: usize,
+    face: u32,
+) -> [f32; ATTRS] {
+    let p = model.corner_positions[corner];
+    let mut a = [0.0f32; ATTRS];
+    match ctx.scene.shading {
+        Shading::Flat => {}
+        Shading::Faceted => a[..3].copy_from_slice(&p.to_array()),
+        Shading::Phong => {
+            a[..3].copy_from_slice(&p.to_array());
+            a[3..].copy_from_slice(&model.corner_normals[corner].to_array());
+        }
+        Shading::Gouraud => {
+            let n = model.corner_normals[corner];
+            let f = &model.faces[face as usize];
+            let m = &model.materials[f.material as usize];
+            a[..3].copy_from_slice(&clamp01(ctx.phong(p, n, m)).to_array());
+            a[3..].copy_from_slice(&clamp01(ctx.phong(p, -n, m)).to_array());
+        }
+    }
+    a
+}
+
+/// How many attribute planes a mode needs.
+fn attr_count(shading: Shading) -> usize {
+    match shading {
+        Shading::Flat => 0,
+        Shading::Faceted => 3,
+        Shading::Phong | Shading::Gouraud => 6,
+    }
+}
+
+fn build_setups(
+    ctx: &ShadeContext<'_>,
+    grid: &Grid,
+    clip_from_world: &DMat4,
+    options: &Options,
+    stats: &mut Stats,
+) -> Frameset {
+    let scene = ctx.scene;
+    let volume = ClipVolume {
+        near: f64::from(scene.camera.near),
+        far: f64::from(scene.camera.far),
+        width: f64::from(scene.width),
+        height: f64::from(scene.height),
+    };
+    let n_attrs = attr_count(scene.shading);
+    let mut set = Frameset {
+        setups: Vec::new(),
+        attrs: Vec::new(),
+        draws: Vec::new(),
+    };
+    let mut polygon = Vec::with_capacity(9);
+    for (m, model) in ctx.world.models.iter().enumerate() {
+        let cull_back = match scene.cull {
+            Cull::None => false,
+            Cull::Back => true,
+            Cull::Auto => {
+                options.auto_cull && auto_cull_is_safe(model, clip_from_world, volume.near)
+            }
+        };
+        let model_index = u32::try_from(m).unwrap_or(u32::MAX);
+        for tri in &model.triangles {
+            stats.triangles_in += 1;
+            let verts = tri.corners.map(|c| {
+                let p = model.corner_positions[c as usize].as_dvec3();
+                ClipVertex {
+                    clip: *clip_from_world * DVec4::new(p.x, p.y, p.z, 1.0),
+                    attrs: corner_attrs(ctx, model, c as usize, tri.face),
+                }
+            });
+            match clip_triangle(&verts, &volume, &mut polygon) {
+                ClipOutcome::Rejected => {
+                    stats.rejected += 1;
+                    continue;
+                }
+                ClipOutcome::Clipped => stats.clipped += 1,
+                ClipOutcome::Inside => {}
+            }
+            let screen: Vec<(ScreenVertex, [f64; ATTRS])> =
+                polygon.iter().map(|v| project(v, &volume)).collect();
+            let mut any = false;
+            for k in 1..screen.len() - 1 {
+                let tri3 = [screen[0], screen[k], screen[k + 1]];
+                let draw = u32::try_from(set.draws.len()).unwrap_or(u32::MAX);
+                let Some(mut s) = setup(&tri3.map(|t| t.0), grid, draw) else {
+                    continue;
+                };
+                if cull_back && s.back {
+                    stats.culled += 1;
+                    any = true;
+                    continue;
+                }
+                s.attr_first = u32::try_from(set.attrs.len()).unwrap_or(u32::MAX);
+                let px = tri3.map(|t| t.0.x.to_px());
+                let py = tri3.map(|t| t.0.y.to_px());
+                for a in 0..n_attrs {
+                    set.attrs.push(Plane::through(px, py, tri3.map(|t| t.1[a])));
+                }
+                set.draws.push(Draw {
+                    model: model_index,
+                    face: tri.face,
+                });
+                set.setups.push(s);
+                stats.drawn += 1;
+                any = true;
+            }
+            if !any {
+                stats.rejected += 1;
+            }
+        }
+    }
+    set
+}
+
+/// Perspective divide, viewport and snapping; attributes over w.
+fn project(v: &ClipVertex, volume: &ClipVolume) -> (ScreenVertex, [f64; ATTRS]) {
+    let inv_w = 1.0 / v.clip.w;
+    let (px, py) = transform::pixel_from_ndc(v.clip.x * inv_w, v.clip.y * inv_w, 1, 1);
+    let sv = ScreenVertex {
+        x: SubPx::snap(px * volume.width),
+        y: SubPx::snap(py * volume.height),
+        inv_w,
+    };
+    (sv, v.attrs.map(|a| f64::from(a) * inv_w))
+}
+
+/// The band height in pixel rows.
+fn band_rows(scene: &Scene, options: &Options) -> u32 {
+    if options.band_rows != 0 {
+        return options.band_rows.min(scene.height);
+    }
+    let threads = u32::try_from(rayon::current_num_threads().max(1)).unwrap_or(1);
+    let by_threads = scene.height.div_ceil(threads * 4).max(1);
+    // Keep a band's samples within 4 Mi (32 MiB of depth and ids).
+    let samples_per_row = u64::from(scene.width) * u64::from(scene.samples * scene.samples);
+    let by_memory = u32::try_from((4u64 << 20) / samples_per_row.max(1))
+        .unwrap_or(u32::MAX)
+        .max(1);
+    by_threads.min(by_memory).clamp(1, 64)
+}
+
+/// The band pass of one frame.
+struct Bands<'a> {
+    grid: &'a Grid,
+    setups: &'a [Setup],
+    spheres: &'a [sphere::ScreenSphere],
+    scene: &'a Scene,
+    options: &'a Options,
+}
+
+impl Bands<'_> {
+    /// Bins the setups, then per band (in parallel): clear, depth pass in
+    /// draw order, spheres, shading of the winners, 8-bit resolve.
+    fn run<S: Shader>(&self, shader: &S, frame: &mut Frame, stats: &mut Stats) {
+        let (grid, scene) = (self.grid, self.scene);
+        let rows_per_band = band_rows(scene, self.options);
+        let s = i64::from(scene.samples);
+        let band_sample_rows = i64::from(rows_per_band) * s;
+        let n_bands = scene.height.div_ceil(rows_per_band) as usize;
+        // Bin every setup into the bands its rows touch, once a frame.
+        let mut bins: Vec<Vec<u32>> = vec![Vec::new(); n_bands];
+        for (i, st) in self.setups.iter().enumerate() {
+            let first = usize::try_from(st.rows.0 / band_sample_rows).unwrap_or(0);
+            let last = usize::try_from(st.rows.1 / band_sample_rows)
+                .unwrap_or(0)
+                .min(n_bands - 1);
+            for bin in &mut bins[first..=last] {
+                bin.push(u32::try_from(i).unwrap_or(u32::MAX));
+            }
+        }
+        let tested = AtomicU64::new(0);
+        let written = AtomicU64::new(0);
+        let shaded = AtomicU64::new(0);
+        let row_bytes = scene.width as usize * 3;
+        let immediate = !self.options.deferred;
+        frame
+            .rgb
+            .par_chunks_mut(row_bytes * rows_per_band as usize)
+            .zip(bins.par_iter())
+            .enumerate()
+            .for_each_init(Band::default, |band, (b, (rgb, bin))| {
+                let row0 = i64::try_from(b).unwrap_or(0) * band_sample_rows;
+                let rows = i64::try_from(rgb.len() / row_bytes).unwrap_or(0) * s;
+                band.reset(row0, rows, grid.cols, immediate);
+                let mut st = BandStats::default();
+                for &i in bin {
+                    band.draw(grid, self.setups, i, immediate.then_some(shader), &mut st);
+                }
+                sphere::draw_spheres(
+                    band,
+                    grid,
+                    self.spheres,
+                    self.setups.len(),
+                    immediate.then_some(shader),
+                    &mut st,
+                );
+                let mut sh = 0u64;
+                band.resolve(grid, shader, scene.background, rgb, &mut sh);
+                tested.fetch_add(st.tested, Ordering::Relaxed);
+                written.fetch_add(st.written, Ordering::Relaxed);
+                shaded.fetch_add(if immediate { st.written } else { sh }, Ordering::Relaxed);
+            });
+        stats.samples_tested = tested.into_inner();
+        stats.samples_written = written.into_inner();
+        stats.samples_shaded = shaded.into_inner();
+    }
+}
+
+/// What the mesh shaders share: the frame's setups and where they came from.
+#[derive(Clone, Copy)]
+struct Surfaces<'a> {
+    setups: &'a [Setup],
+    attrs: &'a [Plane],
+    draws: &'a [Draw],
+    ctx: &'a ShadeContext<'a>,
+}
+
+impl Surfaces<'_> {
+    /// Perspective-correct value of attributes `k..k+3` of `setup` at a point.
+    #[inline]
+    fn attr3(&self, setup: &Setup, k: usize, px: f32, py: f32, inv_w: f32) -> Vec3 {
+        let a = &self.attrs[setup.attr_first as usize + k..setup.attr_first as usize + k + 3];
+        Vec3::new(a[0].at(px, py), a[1].at(px, py), a[2].at(px, py)) / inv_w
+    }
+}
+
+/// Flat: one colour per face and side, computed the first time the face
+/// wins a sample.
+struct FlatShader<'a> {
+    s: Surfaces<'a>,
+    face_base: &'a [u32],
+    cache: &'a [OnceLock<Vec3>],
+    computed: AtomicU64,
+}
+
+impl FlatShader<'_> {
+    fn colour(&self, model: u32, face: u32, back: bool) -> Vec3 {
+        let idx = (self.face_base[model as usize] + face) as usize * 2 + usize::from(back);
+        *self.cache[idx].get_or_init(|| {
+            self.computed.fetch_add(1, Ordering::Relaxed);
+            let m = &self.s.ctx.world.models[model as usize];
+            let f = &m.faces[face as usize];
+            let n = if back { -f.unit_normal } else { f.unit_normal };
+            self.s
+                .ctx
+                .phong(f.centroid, n, &m.materials[f.material as usize])
+        })
+    }
+
+    fn precompute_all(&self) {
+        for (mi, m) in self.s.ctx.world.models.iter().enumerate() {
+            for fi in 0..m.faces.len() {
+                for back in [false, true] {
+                    self.colour(
+                        u32::try_from(mi).unwrap_or(0),
+                        u32::try_from(fi).unwrap_or(0),
+                        back,
+                    );
+                }
+            }
+        }
+    }
+}
+
+impl Shader for FlatShader<'_> {
+    #[inline]
+    fn shade(&self, id: u32, _px: f32, _py: f32) -> Vec3 {
+        let setup = &self.s.setups[id as usize];
+        let d = self.s.draws[setup.draw as usize];
+        self.colour(d.model, d.face, setup.back)
+    }
+}
+
+/// Faceted (`PHONG = false`: face normal) and Phong (`PHONG = true`:
+/// interpolated vertex normals): the model at the pixel's surface point.
+struct PixelShader<'a, const PHONG: bool> {
+    s: Surfaces<'a>,
+}
+
+impl<const PHONG: bool> Shader for PixelShader<'_, PHONG> {
+    #[inline]
+    fn shade(&self, id: u32, px: f32, py: f32) -> Vec3 {
+        let setup = &self.s.setups[id as usize];
+        let d = self.s.draws[setup.draw as usize];
+        let ctx = self.s.ctx;
+        let model = &ctx.world.models[d.model as usize];
+        let face = &model.faces[d.face as usize];
+        let inv_w = setup.inv_w.at(px, py);
+        let p = self.s.attr3(setup, 0, px, py, inv_w);
+        let mut n = face.unit_normal;
+        if PHONG {
+            let interpolated = self.s.attr3(setup, 3, px, py, inv_w).normalize_or_zero();
+            if interpolated != Vec3::ZERO {
+                n = interpolated;
+            }
+        }
+        if setup.back {
+            n = -n;
+        }
+        ctx.phong(p, n, ctx.material(d))
+    }
+}
+
+/// Gouraud: the clamped vertex colours (front and back), interpolated.
+struct GouraudShader<'a> {
+    s: Surfaces<'a>,
+}
+
+impl Shader for GouraudShader<'_> {
+    #[inline]
+    fn shade(&self, id: u32, px: f32, py: f32) -> Vec3 {
+        let setup = &self.s.setups[id as usize];
+        let inv_w = setup.inv_w.at(px, py);
+        self.s
+            .attr3(setup, if setup.back { 3 } else { 0 }, px, py, inv_w)
+    }
+}

@@ -1,0 +1,995 @@
+//! Stage 1, the scene: reads and validates a scene file (SCENE.md "Scene
+//! file (TOML)"), or makes the default scene around a bare `.obj` path.
+//!
+//! The TOML is walked by hand rather than through serde so that every error
+//! can name the dotted key (`light[1].intensity`) and the file on one line,
+//! and so that integers are accepted wherever numbers are.
+
+use std::path::{Path, PathBuf};
+
+use glam::Vec3;
+use toml::{Table, Value};
+
+use crate::error::{Error, Result};
+
+/// Largest `width` or `height` the contract allows.
+pub const MAX_SIZE: u32 = 16384;
+/// Largest `samples` the contract allows.
+pub const MAX_SAMPLES: u32 = 16;
+
+/// How faces are shaded (SCENE.md "Where P and N come from").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Shading {
+    /// The Phong model once a face, at its centroid with the face normal.
+    Flat,
+    /// The Phong model per pixel with the face normal.
+    Faceted,
+    /// The Phong model per vertex, colours interpolated.
+    Gouraud,
+    /// The Phong model per pixel with interpolated vertex normals.
+    Phong,
+}
+
+impl Shading {
+    /// Every mode, in the order of the contract's table.
+    pub const ALL: [Shading; 4] = [
+        Shading::Flat,
+        Shading::Faceted,
+        Shading::Gouraud,
+        Shading::Phong,
+    ];
+
+    /// The scene-file name of the mode.
+    pub fn name(self) -> &'static str {
+        match self {
+            Shading::Flat => "flat",
+            Shading::Faceted => "faceted",
+            Shading::Gouraud => "gouraud",
+            Shading::Phong => "phong",
+        }
+    }
+
+    /// Parses a scene-file name.
+    pub fn parse(s: &str) -> Option<Shading> {
+        Shading::ALL.into_iter().find(|m| m.name() == s)
+    }
+}
+
+/// Which triangles are not drawn (SCENE.md "Exactness of every shortcut").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Cull {
+    /// Back faces are culled only where that cannot change the image.
+    Auto,
+    /// Back faces (clockwise on screen) are never drawn.
+    Back,
+    /// Every triangle is drawn.
+    None,
+}
+
+impl Cull {
+    /// Every mode.
+    pub const ALL: [Cull; 3] = [Cull::Auto, Cull::Back, Cull::None];
+
+    /// The scene-file name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Cull::Auto => "auto",
+            Cull::Back => "back",
+            Cull::None => "none",
+        }
+    }
+
+    /// Parses a scene-file name.
+    pub fn parse(s: &str) -> Option<Cull> {
+        Cull::ALL.into_iter().find(|m| m.name() == s)
+    }
+}
+
+/// The camera (SCENE.md "Camera and pixels").
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Camera {
+    /// Eye position, world space.
+    pub eye: Vec3,
+    /// Point looked at, world space.
+    pub target: Vec3,
+    /// Up direction (not necessarily unit or orthogonal).
+    pub up: Vec3,
+    /// Vertical field of view in degrees, in (0, 180).
+    pub fov_y_deg: f32,
+    /// Near clip distance, > 0.
+    pub near: f32,
+    /// Far clip distance, > near.
+    pub far: f32,
+}
+
+impl Default for Camera {
+    fn default() -> Self {
+        Camera {
+            eye: Vec3::new(2.2, 1.6, 3.8),
+            target: Vec3::ZERO,
+            up: Vec3::Y,
+            fov_y_deg: 45.0,
+            near: 0.1,
+            far: 100.0,
+        }
+    }
+}
+
+/// Where a light is.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum LightKind {
+    /// A point light at this world position.
+    Point(Vec3),
+    /// A directional light shining along this (non-zero) direction.
+    Directional(Vec3),
+}
+
+/// One light (SCENE.md "Lighting").
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Light {
+    /// Position or direction.
+    pub kind: LightKind,
+    /// `Is`, per channel, >= 0.
+    pub intensity: Vec3,
+    /// `c0, c1, c2` of `f_att`, each >= 0, not all 0.
+    pub attenuation: [f32; 3],
+}
+
+impl Default for Light {
+    fn default() -> Self {
+        Light {
+            kind: LightKind::Point(Vec3::new(4.0, 5.0, 6.0)),
+            intensity: Vec3::ONE,
+            attenuation: [1.0, 0.0, 0.0],
+        }
+    }
+}
+
+/// Phong material coefficients.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Material {
+    /// `Ka`, in [0, 1].
+    pub ka: Vec3,
+    /// `Kd`, in [0, 1].
+    pub kd: Vec3,
+    /// `Ks`, in [0, 1].
+    pub ks: Vec3,
+    /// `n`, >= 0.
+    pub shininess: f32,
+}
+
+impl Material {
+    /// The default material of a `[[model]]`.
+    pub const MODEL_DEFAULT: Material = Material {
+        ka: Vec3::splat(0.8),
+        kd: Vec3::splat(0.8),
+        ks: Vec3::splat(0.5),
+        shininess: 32.0,
+    };
+    /// The default material of a `[[sphere]]`.
+    pub const SPHERE_DEFAULT: Material = Material {
+        ka: Vec3::new(0.8, 0.2, 0.2),
+        kd: Vec3::new(0.8, 0.2, 0.2),
+        ks: Vec3::splat(0.5),
+        shininess: 64.0,
+    };
+}
+
+impl Default for Material {
+    fn default() -> Self {
+        Material::MODEL_DEFAULT
+    }
+}
+
+/// One `[[model]]` (SCENE.md "Placement").
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModelSpec {
+    /// The OBJ file, resolved against the scene file's folder.
+    pub path: PathBuf,
+    /// Whether `F` (centre and scale to extent 2) applies.
+    pub fit: bool,
+    /// `S`, no component 0.
+    pub scale: Vec3,
+    /// `R = Rz(z) * Ry(y) * Rx(x)`, degrees.
+    pub rotate_deg: Vec3,
+    /// `T`.
+    pub translate: Vec3,
+    /// Crease angle for computed vertex normals, in [0, 180].
+    pub crease_deg: f32,
+    /// Used for faces that the OBJ gives no material (and key by key as the
+    /// fallback for incomplete ones).
+    pub material: Material,
+}
+
+impl ModelSpec {
+    /// A model with every default and this path.
+    pub fn new(path: impl Into<PathBuf>) -> Self {
+        ModelSpec {
+            path: path.into(),
+            fit: true,
+            scale: Vec3::ONE,
+            rotate_deg: Vec3::ZERO,
+            translate: Vec3::ZERO,
+            crease_deg: 30.0,
+            material: Material::MODEL_DEFAULT,
+        }
+    }
+}
+
+/// One `[[sphere]]`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sphere {
+    /// Centre, world space.
+    pub center: Vec3,
+    /// Radius, > 0.
+    pub radius: f32,
+    /// Its material.
+    pub material: Material,
+}
+
+impl Default for Sphere {
+    fn default() -> Self {
+        Sphere {
+            center: Vec3::ZERO,
+            radius: 1.0,
+            material: Material::SPHERE_DEFAULT,
+        }
+    }
+}
+
+/// A validated scene: every value within the contract's ranges.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scene {
+    /// The file it was read from (for messages); empty for a built scene.
+    pub source: PathBuf,
+    /// Image width in pixels, 1..=16384.
+    pub width: u32,
+    /// Image height in pixels, 1..=16384.
+    pub height: u32,
+    /// Linear RGB in [0, 1].
+    pub background: Vec3,
+    /// Shading mode.
+    pub shading: Shading,
+    /// Culling mode.
+    pub cull: Cull,
+    /// Samples per pixel side, 1..=16.
+    pub samples: u32,
+    /// `Ia`, per channel, >= 0.
+    pub ambient: Vec3,
+    /// The camera.
+    pub camera: Camera,
+    /// The lights, possibly none.
+    pub lights: Vec<Light>,
+    /// The models, in draw order.
+    pub models: Vec<ModelSpec>,
+    /// The spheres, drawn after the models.
+    pub spheres: Vec<Sphere>,
+}
+
+impl Default for Scene {
+    fn default() -> Self {
+        Scene {
+            source: PathBuf::new(),
+            width: 800,
+            height: 600,
+            background: Vec3::ZERO,
+            shading: Shading::Flat,
+            cull: Cull::Auto,
+            samples: 1,
+            ambient: Vec3::splat(0.1),
+            camera: Camera::default(),
+            lights: vec![Light::default()],
+            models: Vec::new(),
+            spheres: Vec::new(),
+        }
+    }
+}
+
+impl Scene {
+    /// The default scene with one model, as for a bare `.obj` path.
+    pub fn for_model(obj: &Path) -> Scene {
+        Scene {
+            source: obj.to_path_buf(),
+            models: vec![ModelSpec::new(obj)],
+            ..Scene::default()
+        }
+    }
+
+    /// Loads a scene: a `.obj` path gives the default scene around it, any
+    /// other path is read as a TOML scene file.
+    pub fn load(path: &Path) -> Result<Scene> {
+        let is_obj = path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("obj"));
+        if is_obj {
+            if let Err(err) = std::fs::metadata(path) {
+                return Err(Error::io(path, &err));
+            }
+            return Ok(Scene::for_model(path));
+        }
+        let bytes = std::fs::read(path).map_err(|e| Error::io(path, &e))?;
+        let text = String::from_utf8(bytes).map_err(|e| Error::Toml {
+            path: path.to_path_buf(),
+            line: line_of(
+                &String::from_utf8_lossy(e.as_bytes()),
+                e.utf8_error().valid_up_to(),
+            ),
+            message: "the file is not UTF-8 text".into(),
+        })?;
+        let base = path.parent().unwrap_or(Path::new("")).to_path_buf();
+        Scene::parse(&text, path, &base)
+    }
+
+    /// Parses scene text. `source` names the file in errors; model paths
+    /// are resolved against `base`.
+    pub fn parse(text: &str, source: &Path, base: &Path) -> Result<Scene> {
+        let table: Table = text.parse().map_err(|e: toml::de::Error| Error::Toml {
+            path: source.to_path_buf(),
+            line: e.span().map_or(1, |s| line_of(text, s.start)),
+            message: one_line(e.message()),
+        })?;
+        let mut r = Reader::new(source, String::new(), &table);
+        let defaults = Scene::default();
+        let mut scene = Scene {
+            source: source.to_path_buf(),
+            width: r.size("width", defaults.width)?,
+            height: r.size("height", defaults.height)?,
+            background: r.color("background", defaults.background)?,
+            shading: r.choice(
+                "shading",
+                defaults.shading,
+                Shading::parse,
+                "flat, faceted, gouraud or phong",
+            )?,
+            cull: r.choice("cull", defaults.cull, Cull::parse, "auto, back or none")?,
+            samples: r.samples("samples", defaults.samples)?,
+            ambient: r.non_negative_vec3("ambient", defaults.ambient)?,
+            camera: defaults.camera,
+            lights: defaults.lights.clone(),
+            models: Vec::new(),
+            spheres: Vec::new(),
+        };
+        if let Some(t) = r.table("camera")? {
+            scene.camera = read_camera(&t)?;
+        }
+        if let Some(items) = r.array_of_tables("light")? {
+            scene.lights = items.iter().map(read_light).collect::<Result<_>>()?;
+        }
+        if let Some(items) = r.array_of_tables("model")? {
+            scene.models = items
+                .iter()
+                .map(|m| read_model(m, base))
+                .collect::<Result<_>>()?;
+        }
+        if let Some(items) = r.array_of_tables("sphere")? {
+            scene.spheres = items.iter().map(read_sphere).collect::<Result<_>>()?;
+        }
+        r.finish()?;
+        Ok(scene)
+    }
+
+    /// Validates a scene built or changed in code (for example after the
+    /// command line overrode some settings), with the same rules and
+    /// messages as the file.
+    pub fn validate(&self) -> Result<()> {
+        let key = |k: &str, m: String| Error::SceneKey {
+            path: self.source.clone(),
+            key: k.into(),
+            message: m,
+        };
+        for (k, v) in [("width", self.width), ("height", self.height)] {
+            if v == 0 || v > MAX_SIZE {
+                return Err(key(k, format!("must be 1..={MAX_SIZE}, got {v}")));
+            }
+        }
+        if !(1..=MAX_SAMPLES).contains(&self.samples) {
+            return Err(key(
+                "samples",
+                format!("must be 1..={MAX_SAMPLES}, got {}", self.samples),
+            ));
+        }
+        check_camera(&self.camera).map_err(|(k, m)| key(&format!("camera.{k}"), m))
+    }
+}
+
+/// 1-based line of byte offset `at` in `text`.
+fn line_of(text: &str, at: usize) -> usize {
+    let at = at.min(text.len());
+    text.as_bytes()[..at]
+        .iter()
+        .filter(|&&b| b == b'\n')
+        .count()
+        + 1
+}
+
+fn one_line(s: &str) -> String {
+    s.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
+fn type_name(v: &Value) -> &'static str {
+    match v {
+        Value::String(_) => "a string",
+        Value::Integer(_) => "an integer",
+        Value::Float(_) => "a float",
+        Value::Boolean(_) => "a boolean",
+        Value::Datetime(_) => "a date",
+        Value::Array(_) => "an array",
+        Value::Table(_) => "a table",
+    }
+}
+
+/// Pulls keys out of one TOML table, remembering which were used so that
+/// the rest can be reported as unknown.
+struct Reader<'a> {
+    source: &'a Path,
+    prefix: String,
+    table: &'a Table,
+    used: Vec<&'static str>,
+}
+
+impl<'a> Reader<'a> {
+    fn new(source: &'a Path, prefix: String, table: &'a Table) -> Self {
+        Reader {
+            source,
+            prefix,
+            table,
+            used: Vec::new(),
+        }
+    }
+
+    fn key(&self, k: &str) -> String {
+        if self.prefix.is_empty() {
+            k.to_string()
+        } else {
+            format!("{}.{k}", self.prefix)
+        }
+    }
+
+    fn err(&self, k: &str, message: impl Into<String>) -> Error {
+        Error::SceneKey {
+            path: self.source.to_path_buf(),
+            key: self.key(k),
+            message: message.into(),
+        }
+    }
+
+    fn get(&mut self, k: &'static str) -> Option<&'a Value> {
+        self.used.push(k);
+        self.table.get(k)
+    }
+
+    /// Every key not read is unknown.
+    fn finish(self) -> Result<()> {
+        let mut unknown: Vec<&String> = self
+            .table
+            .keys()
+            .filter(|k| !self.used.contains(&k.as_str()))
+            .collect();
+        unknown.sort();
+        match unknown.first() {
+            None => Ok(()),
+            Some(k) => Err(self.err(k, "unknown key")),
+        }
+    }
+
+    fn number_of(&self, k: &str, v: &Value) -> Result<f32> {
+        let x = match v {
+            Value::Float(x) => *x,
+            #[allow(clippy::cast_precision_loss)]
+            Value::Integer(i) => *i as f64,
+            other => {
+                return Err(self.err(k, format!("expected a number, found {}", type_name(other))))
+            }
+        };
+        #[allow(clippy::cast_possible_truncation)]
+        let x32 = x as f32;
+        if !x.is_finite() {
+            return Err(self.err(k, format!("must be a finite number, got {x}")));
+        }
+        if !x32.is_finite() {
+            return Err(self.err(k, format!("{x} overflows a 32-bit float")));
+        }
+        Ok(x32)
+    }
+
+    fn number(&mut self, k: &'static str, default: f32) -> Result<f32> {
+        match self.get(k) {
+            None => Ok(default),
+            Some(v) => self.number_of(k, v),
+        }
+    }
+
+    fn vec3(&mut self, k: &'static str, default: Vec3) -> Result<Vec3> {
+        let Some(v) = self.get(k) else {
+            return Ok(default);
+        };
+        let Value::Array(items) = v else {
+            return Err(self.err(
+                k,
+                format!("expected an array of 3 numbers, found {}", type_name(v)),
+            ));
+        };
+        if items.len() != 3 {
+            return Err(self.err(
+                k,
+                format!(
+                    "expected an array of 3 numbers, found {} items",
+                    items.len()
+                ),
+            ));
+        }
+        let mut out = [0.0f32; 3];
+        for (o, item) in out.iter_mut().zip(items) {
+            *o = self.number_of(k, item)?;
+        }
+        Ok(Vec3::from(out))
+    }
+
+    fn color(&mut self, k: &'static str, default: Vec3) -> Result<Vec3> {
+        let c = self.vec3(k, default)?;
+        if c.min_element() < 0.0 || c.max_element() > 1.0 {
+            return Err(self.err(
+                k,
+                format!("a colour must be within [0, 1], got {}", fmt3(c)),
+            ));
+        }
+        Ok(c)
+    }
+
+    fn non_negative_vec3(&mut self, k: &'static str, default: Vec3) -> Result<Vec3> {
+        let c = self.vec3(k, default)?;
+        if c.min_element() < 0.0 {
+            return Err(self.err(k, format!("must not be negative, got {}", fmt3(c))));
+        }
+        Ok(c)
+    }
+
+    fn integer(&mut self, k: &'static str) -> Result<Option<i64>> {
+        match self.get(k) {
+            None => Ok(None),
+            Some(Value::Integer(i)) => Ok(Some(*i)),
+            Some(other) => Err(self.err(
+                k,
+                format!("expected an integer, found {}", type_name(other)),
+            )),
+        }
+    }
+
+    fn size(&mut self, k: &'static str, default: u32) -> Result<u32> {
+        match self.integer(k)? {
+            None => Ok(default),
+            Some(i) if (1..=i64::from(MAX_SIZE)).contains(&i) => {
+                Ok(u32::try_from(i).unwrap_or(default))
+            }
+            Some(i) => Err(self.err(k, format!("must be 1..={MAX_SIZE}, got {i}"))),
+        }
+    }
+
+    fn samples(&mut self, k: &'static str, default: u32) -> Result<u32> {
+        match self.integer(k)? {
+            None => Ok(default),
+            Some(i) if (1..=i64::from(MAX_SAMPLES)).contains(&i) => {
+                Ok(u32::try_from(i).unwrap_or(default))
+            }
+            Some(i) => Err(self.err(k, format!("must be 1..={MAX_SAMPLES}, got {i}"))),
+        }
+    }
+
+    fn boolean(&mut self, k: &'static str, default: bool) -> Result<bool> {
+        match self.get(k) {
+            None => Ok(default),
+            Some(Value::Boolean(b)) => Ok(*b),
+            Some(other) => Err(self.err(
+                k,
+                format!("expected true or false, found {}", type_name(other)),
+            )),
+        }
+    }
+
+    fn string(&mut self, k: &'static str) -> Result<Option<&'a str>> {
+        match self.get(k) {
+            None => Ok(None),
+            Some(Value::String(s)) => Ok(Some(s.as_str())),
+            Some(other) => {
+                Err(self.err(k, format!("expected a string, found {}", type_name(other))))
+            }
+        }
+    }
+
+    fn choice<T>(
+        &mut self,
+        k: &'static str,
+        default: T,
+        parse: fn(&str) -> Option<T>,
+        expected: &str,
+    ) -> Result<T> {
+        match self.string(k)? {
+            None => Ok(default),
+            Some(s) => {
+                parse(s).ok_or_else(|| self.err(k, format!("expected {expected}, got \"{s}\"")))
+            }
+        }
+    }
+
+    fn table(&mut self, k: &'static str) -> Result<Option<Reader<'a>>> {
+        match self.get(k) {
+            None => Ok(None),
+            Some(Value::Table(t)) => Ok(Some(Reader::new(self.source, self.key(k), t))),
+            Some(other) => {
+                Err(self.err(k, format!("expected a table, found {}", type_name(other))))
+            }
+        }
+    }
+
+    fn array_of_tables(&mut self, k: &'static str) -> Result<Option<Vec<Reader<'a>>>> {
+        let Some(v) = self.get(k) else {
+            return Ok(None);
+        };
+        let Value::Array(items) = v else {
+            return Err(self.err(
+                k,
+                format!(
+                    "expected an array of tables ([[{k}]]), found {}",
+                    type_name(v)
+                ),
+            ));
+        };
+        let mut out = Vec::with_capacity(items.len());
+        for (i, item) in items.iter().enumerate() {
+            let Value::Table(t) = item else {
+                return Err(self.err(
+                    &format!("{k}[{i}]"),
+                    format!("expected a table, found {}", type_name(item)),
+                ));
+            };
+            out.push(Reader::new(self.source, self.key(&format!("{k}[{i}]")), t));
+        }
+        Ok(Some(out))
+    }
+}
+
+fn fmt3(v: Vec3) -> String {
+    format!("[{}, {}, {}]", v.x, v.y, v.z)
+}
+
+/// The camera rules of SCENE.md, as (key, message) so that both the file
+/// reader and [`Scene::validate`] report them the same way.
+fn check_camera(c: &Camera) -> std::result::Result<(), (&'static str, String)> {
+    if c.near <= 0.0 {
+        return Err(("near", format!("must be > 0, got {}", c.near)));
+    }
+    if c.near >= c.far {
+        return Err((
+            "far",
+            format!("must be greater than near ({}), got {}", c.near, c.far),
+        ));
+    }
+    if !(c.fov_y_deg > 0.0 && c.fov_y_deg < 180.0) {
+        return Err((
+            "fov_y_deg",
+            format!("must be within (0, 180), got {}", c.fov_y_deg),
+        ));
+    }
+    if c.up == Vec3::ZERO {
+        return Err(("up", "must not be the zero vector".into()));
+    }
+    if c.eye == c.target {
+        return Err(("target", "must differ from eye".into()));
+    }
+    let dir = (c.target.as_dvec3() - c.eye.as_dvec3()).normalize();
+    let up = c.up.as_dvec3().normalize();
+    if !dir.is_finite() || !up.is_finite() {
+        return Err((
+            "target",
+            "eye and target are too close to define a view direction".into(),
+        ));
+    }
+    if up.cross(dir).length() < 1e-6 {
+        return Err((
+            "up",
+            format!(
+                "is parallel to the view direction (target - eye); got {}",
+                fmt3(c.up)
+            ),
+        ));
+    }
+    Ok(())
+}
+
+fn read_camera(r: &Reader<'_>) -> Result<Camera> {
+    let mut r = Reader::new(r.source, r.prefix.clone(), r.table);
+    let d = Camera::default();
+    let c = Camera {
+        eye: r.vec3("eye", d.eye)?,
+        target: r.vec3("target", d.target)?,
+        up: r.vec3("up", d.up)?,
+        fov_y_deg: r.number("fov_y_deg", d.fov_y_deg)?,
+        near: r.number("near", d.near)?,
+        far: r.number("far", d.far)?,
+    };
+    r.finish_with(|| check_camera(&c))?;
+    Ok(c)
+}
+
+impl Reader<'_> {
+    /// Reports unknown keys first, then the table's own rule.
+    fn finish_with(
+        self,
+        rule: impl FnOnce() -> std::result::Result<(), (&'static str, String)>,
+    ) -> Result<()> {
+        let source = self.source.to_path_buf();
+        let prefix = self.prefix.clone();
+        self.finish()?;
+        rule().map_err(|(k, message)| Error::SceneKey {
+            path: source,
+            key: format!("{prefix}.{k}"),
+            message,
+        })
+    }
+}
+
+fn read_light(r: &Reader<'_>) -> Result<Light> {
+    let mut r = Reader::new(r.source, r.prefix.clone(), r.table);
+    let d = Light::default();
+    let has_position = r.table.contains_key("position");
+    let has_direction = r.table.contains_key("direction");
+    if has_position && has_direction {
+        return Err(r.err("direction", "a light has position or direction, not both"));
+    }
+    let kind = if has_direction {
+        let dir = r.vec3("direction", Vec3::ZERO)?;
+        if dir == Vec3::ZERO || !dir.as_dvec3().normalize().is_finite() {
+            return Err(r.err("direction", "must not be the zero vector"));
+        }
+        LightKind::Directional(dir)
+    } else {
+        let LightKind::Point(p) = d.kind else {
+            return Err(r.err("position", "internal: default light is not a point light"));
+        };
+        LightKind::Point(r.vec3("position", p)?)
+    };
+    let intensity = r.vec3("intensity", d.intensity)?;
+    if intensity.min_element() < 0.0 {
+        return Err(r.err(
+            "intensity",
+            format!("must not be negative, got {}", fmt3(intensity)),
+        ));
+    }
+    let att = r.vec3("attenuation", Vec3::from(d.attenuation))?;
+    if att.min_element() < 0.0 {
+        return Err(r.err(
+            "attenuation",
+            format!("coefficients must not be negative, got {}", fmt3(att)),
+        ));
+    }
+    if att == Vec3::ZERO {
+        return Err(r.err("attenuation", "c0, c1 and c2 must not all be 0"));
+    }
+    r.finish()?;
+    Ok(Light {
+        kind,
+        intensity,
+        attenuation: att.to_array(),
+    })
+}
+
+fn read_material(r: &mut Reader<'_>, default: Material) -> Result<Material> {
+    let Some(t) = r.table("material")? else {
+        return Ok(default);
+    };
+    let mut t = t;
+    let m = Material {
+        ka: t.color("ka", default.ka)?,
+        kd: t.color("kd", default.kd)?,
+        ks: t.color("ks", default.ks)?,
+        shininess: t.number("shininess", default.shininess)?,
+    };
+    if m.shininess < 0.0 {
+        return Err(t.err(
+            "shininess",
+            format!("must not be negative, got {}", m.shininess),
+        ));
+    }
+    t.finish()?;
+    Ok(m)
+}
+
+fn read_model(r: &Reader<'_>, base: &Path) -> Result<ModelSpec> {
+    let mut r = Reader::new(r.source, r.prefix.clone(), r.table);
+    let d = ModelSpec::new("bunny.obj");
+    let rel = r.string("path")?.unwrap_or("bunny.obj");
+    let path = base.join(rel);
+    let m = ModelSpec {
+        fit: r.boolean("fit", d.fit)?,
+        scale: r.vec3("scale", d.scale)?,
+        rotate_deg: r.vec3("rotate_deg", d.rotate_deg)?,
+        translate: r.vec3("translate", d.translate)?,
+        crease_deg: r.number("crease_deg", d.crease_deg)?,
+        material: read_material(&mut r, d.material)?,
+        path,
+    };
+    if m.scale.x == 0.0 || m.scale.y == 0.0 || m.scale.z == 0.0 {
+        return Err(r.err(
+            "scale",
+            format!("no component may be 0, got {}", fmt3(m.scale)),
+        ));
+    }
+    if !(0.0..=180.0).contains(&m.crease_deg) {
+        return Err(r.err(
+            "crease_deg",
+            format!("must be within [0, 180], got {}", m.crease_deg),
+        ));
+    }
+    let unreadable = std::fs::metadata(&m.path)
+        .err()
+        .map(|e| r.err("path", format!("cannot read {}: {e}", m.path.display())));
+    r.finish()?;
+    match unreadable {
+        Some(e) => Err(e),
+        None => Ok(m),
+    }
+}
+
+fn read_sphere(r: &Reader<'_>) -> Result<Sphere> {
+    let mut r = Reader::new(r.source, r.prefix.clone(), r.table);
+    let d = Sphere::default();
+    let s = Sphere {
+        center: r.vec3("center", d.center)?,
+        radius: r.number("radius", d.radius)?,
+        material: read_material(&mut r, d.material)?,
+    };
+    if s.radius <= 0.0 {
+        return Err(r.err("radius", format!("must be > 0, got {}", s.radius)));
+    }
+    r.finish()?;
+    Ok(s)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(text: &str) -> Result<Scene> {
+        Scene::parse(text, Path::new("scene.toml"), Path::new(""))
+    }
+
+    fn err(text: &str) -> String {
+        match parse(text) {
+            Ok(_) => panic!("expected an error for {text:?}"),
+            Err(e) => e.to_string(),
+        }
+    }
+
+    #[test]
+    fn empty_file_is_the_default_scene_with_nothing_in_it() {
+        let s = parse("").unwrap();
+        assert_eq!((s.width, s.height, s.samples), (800, 600, 1));
+        assert_eq!(s.shading, Shading::Flat);
+        assert_eq!(s.cull, Cull::Auto);
+        assert_eq!(s.ambient, Vec3::splat(0.1));
+        assert_eq!(s.camera, Camera::default());
+        assert_eq!(s.lights, vec![Light::default()]);
+        assert!(s.models.is_empty() && s.spheres.is_empty());
+    }
+
+    #[test]
+    fn light_empty_array_means_no_lights() {
+        assert!(parse("light = []").unwrap().lights.is_empty());
+    }
+
+    #[test]
+    fn integers_are_numbers_but_sizes_must_be_integers() {
+        let s = parse("[camera]\nfov_y_deg = 60\neye = [1, 2, 3]").unwrap();
+        assert_eq!(s.camera.fov_y_deg, 60.0);
+        assert_eq!(s.camera.eye, Vec3::new(1.0, 2.0, 3.0));
+        assert!(err("width = 800.0").contains("`width`: expected an integer"));
+    }
+
+    #[test]
+    fn directional_light_and_defaults_per_key() {
+        let s =
+            parse("[[light]]\ndirection = [0, -1, 0]\n[[light]]\nintensity = [2, 2, 2]").unwrap();
+        assert_eq!(s.lights[0].kind, LightKind::Directional(Vec3::NEG_Y));
+        assert_eq!(s.lights[1].kind, Light::default().kind);
+        assert_eq!(s.lights[1].intensity, Vec3::splat(2.0));
+    }
+
+    #[test]
+    fn sphere_material_defaults_key_by_key() {
+        let s = parse("[[sphere]]\nmaterial = { kd = [0, 1, 0] }").unwrap();
+        assert_eq!(s.spheres[0].material.kd, Vec3::Y);
+        assert_eq!(s.spheres[0].material.ka, Material::SPHERE_DEFAULT.ka);
+        assert_eq!(s.spheres[0].material.shininess, 64.0);
+    }
+
+    #[test]
+    fn every_invalid_key_names_the_key_and_file() {
+        let cases = [
+            ("bogus = 1", "`bogus`: unknown key"),
+            ("[camera]\nbogus = 1", "`camera.bogus`: unknown key"),
+            ("width = 0", "`width`: must be 1..=16384"),
+            ("height = 16385", "`height`: must be 1..=16384"),
+            ("samples = 0", "`samples`: must be 1..=16"),
+            ("samples = 17", "`samples`"),
+            ("shading = \"toon\"", "`shading`: expected flat"),
+            ("cull = 1", "`cull`: expected a string"),
+            (
+                "background = [0, 0, 2]",
+                "`background`: a colour must be within [0, 1]",
+            ),
+            (
+                "background = [0, 0]",
+                "`background`: expected an array of 3",
+            ),
+            ("ambient = [-1, 0, 0]", "`ambient`"),
+            ("[camera]\nnear = 0", "`camera.near`: must be > 0"),
+            ("[camera]\nnear = 5\nfar = 5", "`camera.far`"),
+            ("[camera]\nfov_y_deg = 180", "`camera.fov_y_deg`"),
+            ("[camera]\nfov_y_deg = 0", "`camera.fov_y_deg`"),
+            (
+                "[camera]\nup = [0, 0, 0]",
+                "`camera.up`: must not be the zero",
+            ),
+            ("[camera]\neye = [0, 0, 0]", "`camera.target`: must differ"),
+            ("[camera]\neye = [0, 5, 0]", "`camera.up`: is parallel"),
+            (
+                "[[light]]\ndirection = [0, 0, 0]",
+                "`light[0].direction`: must not be the zero",
+            ),
+            (
+                "[[light]]\nposition = [1, 1, 1]\ndirection = [0, 1, 0]",
+                "`light[0].direction`: a light has",
+            ),
+            ("[[light]]\nintensity = [1, -1, 1]", "`light[0].intensity`"),
+            (
+                "[[light]]\nattenuation = [1, -1, 0]",
+                "`light[0].attenuation`",
+            ),
+            ("[[light]]\nattenuation = [0, 0, 0]", "must not all be 0"),
+            (
+                "[[light]]\n[[light]]\nbogus = 2",
+                "`light[1].bogus`: unknown key",
+            ),
+            ("[[sphere]]\nradius = 0", "`sphere[0].radius`: must be > 0"),
+            (
+                "[[sphere]]\nmaterial = { shininess = -1 }",
+                "`sphere[0].material.shininess`",
+            ),
+            (
+                "[[sphere]]\nmaterial = { ks = [0, 0, 1.5] }",
+                "`sphere[0].material.ks`",
+            ),
+            (
+                "[[model]]\npath = \"no-such-file.obj\"",
+                "`model[0].path`: cannot read",
+            ),
+            ("[[model]]\nscale = [1, 0, 1]", "`model[0].scale`"),
+            ("[[model]]\ncrease_deg = 181", "`model[0].crease_deg`"),
+            (
+                "[[model]]\nfit = 1",
+                "`model[0].fit`: expected true or false",
+            ),
+            ("width = 1e400", "invalid TOML"),
+            (
+                "[camera]\nnear = nan",
+                "`camera.near`: must be a finite number",
+            ),
+            (
+                "[camera]\nfar = inf",
+                "`camera.far`: must be a finite number",
+            ),
+            ("[camera]\nfar = 1e39", "overflows a 32-bit float"),
+            ("light = 3", "`light`: expected an array of tables"),
+            ("width = 8\nwidth = 9", "scene.toml: line 2: invalid TOML"),
+        ];
+        for (text, want) in cases {
+            let got = err(text);
+            assert!(got.starts_with("scene.toml:"), "{text:?} gave {got:?}");
+            assert!(got.contains(want), "{text:?} gave {got:?}, wanted {want:?}");
+            assert!(
+                !got.contains('\n'),
+                "{text:?} gave a multi-line message {got:?}"
+            );
+        }
+    }
+}
