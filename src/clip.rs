@@ -189,8 +189,14 @@ mod tests {
         for p in &out {
             let px = (p.clip.x / p.clip.w + 1.0) * 50.0;
             let py = (1.0 - p.clip.y / p.clip.w) * 50.0;
-            assert!((-GUARD_PX - 1e-6..=100.0 + GUARD_PX + 1e-6).contains(&px), "{px}");
-            assert!((-GUARD_PX - 1e-6..=100.0 + GUARD_PX + 1e-6).contains(&py), "{py}");
+            assert!(
+                (-GUARD_PX - 1e-6..=100.0 + GUARD_PX + 1e-6).contains(&px),
+                "{px}"
+            );
+            assert!(
+                (-GUARD_PX - 1e-6..=100.0 + GUARD_PX + 1e-6).contains(&py),
+                "{py}"
+            );
         }
     }
 

@@ -15,10 +15,10 @@ use crate::error::{Result, Warning};
 use crate::frame::Frame;
 use crate::light::{clamp01, phong, Terms};
 use crate::mesh::Mesh;
-use crate::prepare::{prepare, WorldModel};
+use crate::prepare::{prepare, FaceId, WorldModel};
 use crate::raster::fixed::SubPx;
 use crate::raster::plane::Plane;
-use crate::raster::span::{Band, BandStats, Shader};
+use crate::raster::span::{Band, BandStats, Shader, NONE};
 use crate::raster::{setup, Grid, ScreenVertex, Setup};
 use crate::scene::{Cull, Material, Scene, Shading};
 use crate::sphere;
@@ -204,9 +204,33 @@ pub fn needed_terms(scene: &Scene, world: &World) -> Terms {
     }
 }
 
+/// What won a sample.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Surface {
+    /// Nothing: the background shows.
+    Background,
+    /// A face of a model.
+    Face(FaceId),
+    /// A sphere, by index.
+    Sphere(u32),
+}
+
 /// Renders a placed world.
 pub fn render_world(scene: &Scene, world: &World, options: &Options) -> (Frame, Stats) {
-    let run = || render_inner(scene, world, options);
+    let (frame, stats, _) = render_world_surfaces(scene, world, options, false);
+    (frame, stats)
+}
+
+/// Renders a placed world and, if `want_surfaces`, reports what won every
+/// sample (row-major over the `width * samples` by `height * samples` grid),
+/// for accuracy tests against the reference renderer.
+pub fn render_world_surfaces(
+    scene: &Scene,
+    world: &World,
+    options: &Options,
+    want_surfaces: bool,
+) -> (Frame, Stats, Vec<Surface>) {
+    let run = || render_inner(scene, world, options, want_surfaces);
     if options.threads == 0 {
         return run();
     }
@@ -219,7 +243,12 @@ pub fn render_world(scene: &Scene, world: &World, options: &Options) -> (Frame, 
     }
 }
 
-fn render_inner(scene: &Scene, world: &World, options: &Options) -> (Frame, Stats) {
+fn render_inner(
+    scene: &Scene,
+    world: &World,
+    options: &Options,
+    want_surfaces: bool,
+) -> (Frame, Stats, Vec<Surface>) {
     let grid = Grid::new(scene.width, scene.height, scene.samples);
     let clip_from_world = transform::clip_from_world(&scene.camera, scene.width, scene.height);
     let terms = if options.skip_terms {
@@ -248,6 +277,12 @@ fn render_inner(scene: &Scene, world: &World, options: &Options) -> (Frame, Stat
         spheres: &spheres,
         scene,
         options,
+        ids: want_surfaces.then(|| {
+            std::sync::Mutex::new(vec![
+                NONE;
+                usize::try_from(grid.rows * grid.cols).unwrap_or(0)
+            ])
+        }),
     };
     match scene.shading {
         Shading::Flat => {
@@ -295,7 +330,32 @@ fn render_inner(scene: &Scene, world: &World, options: &Options) -> (Frame, Stat
             );
         }
     }
-    (frame, stats)
+    let surfaces = match bands.ids {
+        None => Vec::new(),
+        Some(ids) => {
+            let ids = ids
+                .into_inner()
+                .unwrap_or_else(std::sync::PoisonError::into_inner);
+            let n_setups = set.setups.len();
+            ids.iter()
+                .map(|&id| {
+                    let i = id as usize;
+                    if id == NONE {
+                        Surface::Background
+                    } else if i < n_setups {
+                        let d = set.draws[set.setups[i].draw as usize];
+                        Surface::Face(FaceId {
+                            model: d.model,
+                            face: d.face,
+                        })
+                    } else {
+                        Surface::Sphere(u32::try_from(i - n_setups).unwrap_or(u32::MAX))
+                    }
+                })
+                .collect()
+        }
+    };
+    (frame, stats, surfaces)
 }
 
 /// Prefix sums of face counts, for a flat index over all models' faces.
@@ -495,6 +555,8 @@ struct Bands<'a> {
     spheres: &'a [sphere::ScreenSphere],
     scene: &'a Scene,
     options: &'a Options,
+    /// Per-sample winners of the whole grid, when asked for.
+    ids: Option<std::sync::Mutex<Vec<u32>>>,
 }
 
 impl Bands<'_> {
@@ -545,6 +607,13 @@ impl Bands<'_> {
                 );
                 let mut sh = 0u64;
                 band.resolve(grid, shader, scene.background, rgb, &mut sh);
+                if let Some(ids) = &self.ids {
+                    let mut ids = ids
+                        .lock()
+                        .unwrap_or_else(std::sync::PoisonError::into_inner);
+                    let start = usize::try_from(row0 * grid.cols).unwrap_or(0);
+                    ids[start..start + band.id.len()].copy_from_slice(&band.id);
+                }
                 tested.fetch_add(st.tested, Ordering::Relaxed);
                 written.fetch_add(st.written, Ordering::Relaxed);
                 shaded.fetch_add(if immediate { st.written } else { sh }, Ordering::Relaxed);
