@@ -1,4 +1,5 @@
 //! The bundled `models/*.obj` must be exactly what `scanline::gen` generates.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::path::PathBuf;
 

@@ -1,0 +1,182 @@
+//! The command line as a user runs it: exit codes (0 success, 1 failure,
+//! 2 usage), one-line messages on stderr naming the file, key or flag.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn run(dir: &Path, args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_scanline"))
+        .current_dir(dir)
+        .args(args)
+        .output()
+        .expect("runs")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn models(name: &str) -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("models")
+        .join(name)
+        .display()
+        .to_string()
+}
+
+#[test]
+fn bare_command_renders_the_default_model_and_says_where() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = run(dir.path(), &[]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let out = dir.path().join("scanline.png");
+    let frame = scanline::output::read_png(&out).unwrap();
+    assert_eq!((frame.width, frame.height), (800, 600));
+    assert!(frame.rgb.iter().any(|&b| b > 0));
+    assert!(stderr(&o).contains("scanline.png"), "{}", stderr(&o));
+}
+
+#[test]
+fn render_writes_the_png_and_flags_override_the_scene() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("s.toml"),
+        format!(
+            "width = 10\nheight = 10\n[[model]]\npath = \"{}\"\n",
+            models("cube.obj").replace('\\', "/")
+        ),
+    )
+    .unwrap();
+    let o = run(
+        dir.path(),
+        &[
+            "render",
+            "s.toml",
+            "-o",
+            "x.png",
+            "--width",
+            "33",
+            "--height",
+            "22",
+            "--shading",
+            "phong",
+            "--cull",
+            "none",
+            "--samples",
+            "2",
+        ],
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let f = scanline::output::read_png(&dir.path().join("x.png")).unwrap();
+    assert_eq!((f.width, f.height), (33, 22));
+    // Default output name: the input's stem.
+    let o = run(
+        dir.path(),
+        &[
+            "render",
+            &models("torus.obj"),
+            "--width",
+            "20",
+            "--height",
+            "20",
+        ],
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(dir.path().join("torus.png").is_file());
+}
+
+#[test]
+fn every_error_path_names_what_is_wrong_with_the_right_exit_code() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::write(d.join("badkey.toml"), "width = 10\nwidht = 3\n").unwrap();
+    std::fs::write(d.join("badval.toml"), "[camera]\nnear = -1\n").unwrap();
+    std::fs::write(d.join("broken.toml"), "width = \n").unwrap();
+    std::fs::write(d.join("nomodel.toml"), "[[model]]\npath = \"gone.obj\"\n").unwrap();
+    std::fs::write(d.join("bad.obj"), "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n").unwrap();
+    let cases: &[(&[&str], i32, &str)] = &[
+        (&["render", "missing.toml"], 1, "missing.toml"),
+        (&["render", "missing.obj"], 1, "missing.obj"),
+        (
+            &["render", "badkey.toml"],
+            1,
+            "badkey.toml: `widht`: unknown key",
+        ),
+        (
+            &["render", "badval.toml"],
+            1,
+            "badval.toml: `camera.near`: must be > 0",
+        ),
+        (
+            &["render", "broken.toml"],
+            1,
+            "broken.toml: line 1: invalid TOML",
+        ),
+        (
+            &["render", "nomodel.toml"],
+            1,
+            "nomodel.toml: `model[0].path`: cannot read",
+        ),
+        (
+            &["render", "bad.obj"],
+            1,
+            "bad.obj: line 4: vertex index 9 is out of range",
+        ),
+        (
+            &["render", "bad.obj", "-o", "/no/such/dir/x.png"],
+            1,
+            "bad.obj",
+        ),
+        (&["render", "--width", "0", "x.obj"], 2, "--width"),
+        (&["render", "--width", "abc", "x.obj"], 2, "--width"),
+        (&["render", "--samples", "17", "x.obj"], 2, "--samples"),
+        (&["render", "--shading", "toon", "x.obj"], 2, "--shading"),
+        (&["render", "--cull", "front", "x.obj"], 2, "--cull"),
+        (&["render"], 2, "<INPUT>"),
+        (&["render", "x.obj", "--bogus"], 2, "--bogus"),
+        (&["frobnicate"], 2, "frobnicate"),
+    ];
+    for (args, code, want) in cases {
+        let o = run(d, args);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(*code), "{args:?}: {err}");
+        assert!(err.contains(want), "{args:?}: {err:?} lacks {want:?}");
+        assert!(
+            !err.contains("panicked") && !err.contains("RUST_BACKTRACE"),
+            "{args:?}: {err}"
+        );
+        if *code == 1 {
+            assert_eq!(
+                err.trim_end().lines().count(),
+                1,
+                "{args:?}: one line: {err:?}"
+            );
+            assert!(err.starts_with("scanline: error: "), "{err}");
+        }
+    }
+    // An unwritable output leaves nothing behind; a good render to it fails with the path.
+    let o = run(
+        d,
+        &["render", &models("cube.obj"), "-o", "/no/such/dir/x.png"],
+    );
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("/no/such/dir/x.png"), "{}", stderr(&o));
+    let leftovers: Vec<_> = std::fs::read_dir(d)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".png") || n.ends_with(".tmp"))
+        .collect();
+    assert!(leftovers.is_empty(), "{leftovers:?}");
+}
+
+#[test]
+fn help_and_version_exit_zero() {
+    let dir = tempfile::tempdir().unwrap();
+    for args in [&["--help"][..], &["--version"], &["render", "--help"]] {
+        let o = run(dir.path(), args);
+        assert_eq!(o.status.code(), Some(0));
+        assert!(!o.stdout.is_empty());
+    }
+}

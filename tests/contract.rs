@@ -1,0 +1,370 @@
+//! One test per SCENE.md rule, through the whole pipeline, each named after
+//! the rule. Expected bytes are worked out here from the contract's
+//! formulas, not taken from the renderer.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+mod common;
+
+use common::{byte, phong64, render, render_full, SceneDir};
+use scanline::prepare::FaceId;
+use scanline::render::{Options, Surface};
+
+/// A unit quad in the z = 0 plane facing +Z, counter-clockwise from +Z.
+const QUAD: &str = "v -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\nf 1 2 3 4\n";
+
+/// Camera on +Z looking at the origin, light on the axis.
+fn head_on(extra: &str) -> String {
+    format!(
+        "width = 64\nheight = 48\nambient = [0.2, 0.2, 0.2]\n\
+         [camera]\neye = [0, 0, 4]\ntarget = [0, 0, 0]\nfov_y_deg = 60\n\
+         [[light]]\nposition = [0, 0, 3]\n\
+         [[model]]\npath = \"quad.obj\"\nfit = false\n\
+         [model.material]\nka = [0.5, 0.5, 0.5]\nkd = [0.6, 0.6, 0.6]\nks = [0.0, 0.0, 0.0]\n{extra}"
+    )
+}
+
+#[test]
+fn flat_shading_lights_the_centroid_with_the_face_normal() {
+    let dir = SceneDir::new(&[("quad.obj", QUAD), ("s.toml", &head_on(""))]);
+    let f = render(&dir.load("s.toml"));
+    // Centroid (0,0,0), N = +Z, light (0,0,3): N.L = 1, d = 3, c = [1,0,0].
+    let want = byte(phong64(
+        [0.0; 3],
+        [0.0, 0.0, 1.0],
+        [0.0, 0.0, 4.0],
+        [0.0, 0.0, 3.0],
+        [1.0, 0.0, 0.0],
+        0.5,
+        0.6,
+        0.0,
+        32.0,
+        0.2,
+        1.0,
+    ));
+    assert_eq!(want, byte(0.1 + 0.6));
+    assert_eq!(f.pixel(32, 24), [want; 3]);
+    // Flat: the same colour over the whole face.
+    assert_eq!(f.pixel(27, 20), [want; 3]);
+    assert_eq!(f.pixel(0, 0), [0; 3], "background");
+}
+
+#[test]
+fn flat_shading_with_specular_and_attenuation_matches_the_formula() {
+    let extra = "";
+    let scene = head_on(extra)
+        .replace(
+            "ks = [0.0, 0.0, 0.0]",
+            "ks = [0.3, 0.3, 0.3]\nshininess = 5",
+        )
+        .replace(
+            "position = [0, 0, 3]",
+            "position = [1, 2, 3]\nattenuation = [0.5, 0.1, 0.02]",
+        )
+        .replace("eye = [0, 0, 4]", "eye = [0.5, -0.5, 4]");
+    let dir = SceneDir::new(&[("quad.obj", QUAD), ("s.toml", &scene)]);
+    let f = render(&dir.load("s.toml"));
+    let want = byte(phong64(
+        [0.0; 3],
+        [0.0, 0.0, 1.0],
+        [0.5, -0.5, 4.0],
+        [1.0, 2.0, 3.0],
+        [0.5, 0.1, 0.02],
+        0.5,
+        0.6,
+        0.3,
+        5.0,
+        0.2,
+        1.0,
+    ));
+    let got = f.pixel(32, 24);
+    assert!(
+        got.iter().all(|&g| g.abs_diff(want) <= 1),
+        "{got:?} vs {want}"
+    );
+}
+
+#[test]
+fn two_sided_lighting_negates_the_normal_of_a_clockwise_triangle() {
+    // The quad seen from behind (eye on -Z): it is clockwise on screen, so
+    // it is lit with N = -Z; the light is behind too, so N.L = 1.
+    let scene = head_on("")
+        .replace("eye = [0, 0, 4]", "eye = [0, 0, -4]")
+        .replace("position = [0, 0, 3]", "position = [0, 0, -3]")
+        .replace("width = 64", "width = 64\ncull = \"none\"");
+    let dir = SceneDir::new(&[("quad.obj", QUAD), ("s.toml", &scene)]);
+    assert_eq!(
+        render(&dir.load("s.toml")).pixel(32, 24),
+        [byte(0.1 + 0.6); 3]
+    );
+    // With cull = "back" it is not drawn at all.
+    let dir = SceneDir::new(&[
+        ("quad.obj", QUAD),
+        (
+            "s.toml",
+            &scene.replace("cull = \"none\"", "cull = \"back\""),
+        ),
+    ]);
+    assert_eq!(render(&dir.load("s.toml")).pixel(32, 24), [0; 3]);
+}
+
+#[test]
+fn nearest_surface_wins_and_exact_ties_go_to_the_earlier_face() {
+    // Two identical quads, different materials (by MTL), then a third one
+    // nearer. Order in the file decides the tie.
+    let obj = "mtllib m.mtl\nv -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\nv -0.5 -0.5 0.5\nv 0.5 -0.5 0.5\nv 0.5 0.5 0.5\nv -0.5 0.5 0.5\n\
+               usemtl red\nf 1 2 3 4\nusemtl green\nf 2 3 4 1\nusemtl blue\nf 5 6 7 8\n";
+    let mtl = "newmtl red\nKa 1 0 0\nKd 0 0 0\nKs 0 0 0\nNs 1\nnewmtl green\nKa 0 1 0\nKd 0 0 0\nKs 0 0 0\nNs 1\nnewmtl blue\nKa 0 0 1\nKd 0 0 0\nKs 0 0 0\nNs 1\n";
+    let scene = head_on("").replace("ambient = [0.2, 0.2, 0.2]", "ambient = [1, 1, 1]");
+    let dir = SceneDir::new(&[("quad.obj", obj), ("m.mtl", mtl), ("s.toml", &scene)]);
+    let loaded = dir.load("s.toml");
+    for threads in [1, 2, 7] {
+        for band_rows in [1, 16, 0] {
+            let (f, _, surfaces) = render_full(
+                &loaded,
+                &Options {
+                    threads,
+                    band_rows,
+                    ..Options::default()
+                },
+            );
+            assert_eq!(f.pixel(32, 24), [0, 0, 255], "nearest (blue) wins");
+            // Outside the blue quad but on the duplicated ones: red, face 0, everywhere.
+            for j in 0..48u32 {
+                for i in 0..64u32 {
+                    let s = surfaces[(j * 64 + i) as usize];
+                    if s == (Surface::Face(FaceId { model: 0, face: 1 })) {
+                        panic!("the later duplicate won at {i},{j} (threads {threads}, band rows {band_rows})");
+                    }
+                    if s == (Surface::Face(FaceId { model: 0, face: 0 })) {
+                        assert_eq!(f.pixel(i, j), [255, 0, 0]);
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn models_in_order_break_ties_between_models() {
+    let scene = head_on("").replace("ambient = [0.2, 0.2, 0.2]", "ambient = [1, 1, 1]")
+        + "[[model]]\npath = \"quad.obj\"\nfit = false\n[model.material]\nka = [0, 1, 0]\nkd = [0, 0, 0]\nks = [0, 0, 0]\n";
+    let dir = SceneDir::new(&[("quad.obj", QUAD), ("s.toml", &scene)]);
+    let (_, _, surfaces) = render_full(&dir.load("s.toml"), &Options::default());
+    assert_eq!(
+        surfaces[24 * 64 + 32],
+        Surface::Face(FaceId { model: 0, face: 0 })
+    );
+    assert!(!surfaces.contains(&Surface::Face(FaceId { model: 1, face: 0 })));
+}
+
+#[test]
+fn no_lights_means_ambient_only_and_an_empty_scene_is_background() {
+    let scene = head_on("")
+        .replace("[[light]]\nposition = [0, 0, 3]\n", "")
+        .replace(
+            "ambient = [0.2, 0.2, 0.2]",
+            "ambient = [0.2, 0.2, 0.2]\nlight = []",
+        );
+    let dir = SceneDir::new(&[("quad.obj", QUAD), ("s.toml", &scene)]);
+    assert_eq!(render(&dir.load("s.toml")).pixel(32, 24), [byte(0.1); 3]);
+    let dir = SceneDir::new(&[(
+        "s.toml",
+        "width = 8\nheight = 4\nbackground = [0.2, 0.4, 1.0]\n",
+    )]);
+    let f = render(&dir.load("s.toml"));
+    assert!(f.rgb.chunks(3).all(|p| p == [byte(0.2), byte(0.4), 255]));
+}
+
+#[test]
+fn directional_light_uses_minus_direction_and_no_attenuation() {
+    let scene = head_on("").replace(
+        "position = [0, 0, 3]",
+        "direction = [0, -1, -1]\nattenuation = [0, 0, 5]",
+    );
+    let dir = SceneDir::new(&[("quad.obj", QUAD), ("s.toml", &scene)]);
+    // L = (0, 1, 1)/sqrt 2, N.L = 1/sqrt 2, f_att = 1.
+    assert_eq!(
+        render(&dir.load("s.toml")).pixel(32, 24),
+        [byte(0.1 + 0.6 * std::f64::consts::FRAC_1_SQRT_2); 3]
+    );
+}
+
+#[test]
+fn a_face_with_a_zero_normal_covers_nothing() {
+    let obj = "v -1 -1 0\nv 1 -1 0\nv 0 1 0\nv 2 2 0\nf 1 2 2\nf 1 1 1\nf 1 2 4 2\n";
+    let dir = SceneDir::new(&[("quad.obj", obj), ("s.toml", &head_on(""))]);
+    let (f, stats, _) = render_full(&dir.load("s.toml"), &Options::default());
+    assert!(f.rgb.iter().all(|&b| b == 0), "nothing drawn");
+    assert_eq!(
+        stats.triangles_in, 0,
+        "degenerate faces are not triangulated"
+    );
+}
+
+#[test]
+fn concave_polygons_are_filled_exactly_not_fanned() {
+    // An arrow whose vertex 0 is the reflex notch: the fan from 0 would
+    // cover the notch.
+    let obj = "v 0 0.5 0\nv -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\nf 1 2 3 4 5\n";
+    let scene = head_on("").replace("width = 64\nheight = 48", "width = 100\nheight = 100");
+    let dir = SceneDir::new(&[("quad.obj", obj), ("s.toml", &scene)]);
+    let f = render(&dir.load("s.toml"));
+    // The notch is the triangle (-1,1), (0,0.5), (-1,-1) region between
+    // x = -1 and the notch tip; a point at (-0.8, 0.5) world is in it.
+    // At distance 4 with fov 60 the half-height is 4 tan 30 = 2.309.
+    let to_px = |x: f64, y: f64| {
+        let half = 4.0 * (30f64).to_radians().tan();
+        (
+            ((x / half + 1.0) / 2.0 * 100.0) as u32,
+            ((1.0 - y / half) / 2.0 * 100.0) as u32,
+        )
+    };
+    let (i, j) = to_px(-0.8, 0.3);
+    assert_eq!(f.pixel(i, j), [0; 3], "the notch is not filled");
+    let (i, j) = to_px(0.5, 0.0);
+    assert_ne!(f.pixel(i, j), [0; 3], "the body is filled");
+    // Area: 4 - 1 = 3 world units^2; 1 world unit = 100/4.619 px.
+    let covered = f.rgb.chunks(3).filter(|p| p[0] != 0).count() as f64;
+    let want = 3.0 * (100.0 / (2.0 * 4.0 * (30f64).to_radians().tan())).powi(2);
+    assert!((covered - want).abs() < 0.05 * want, "{covered} vs {want}");
+}
+
+#[test]
+fn auto_culling_never_changes_the_image() {
+    for model in [
+        "cube.obj",
+        "icosphere.obj",
+        "torus.obj",
+        "menger.obj",
+        "default.obj",
+    ] {
+        let path = common::models().join(model);
+        let text = std::fs::read_to_string(&path).unwrap();
+        for eye in ["[2.2, 1.6, 3.8]", "[0.1, 0.2, 0.3]", "[0.0, 0.0, 1.05]"] {
+            let scene = format!("width = 120\nheight = 90\ncull = \"auto\"\n[camera]\neye = {eye}\nnear = 0.01\n[[model]]\npath = \"m.obj\"\n");
+            let dir = SceneDir::new(&[("m.obj", &text), ("s.toml", &scene)]);
+            let loaded = dir.load("s.toml");
+            let (auto, auto_stats, _) = render_full(&loaded, &Options::default());
+            let (none, _, _) = render_full(
+                &loaded,
+                &Options {
+                    auto_cull: false,
+                    ..Options::default()
+                },
+            );
+            assert_eq!(auto, none, "{model} from {eye}");
+            if eye.starts_with("[2.2") {
+                assert!(
+                    auto_stats.culled > 0,
+                    "{model}: a closed mesh seen from outside is culled"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn auto_culling_is_off_inside_a_closed_mesh() {
+    let cube = std::fs::read_to_string(common::models().join("cube.obj")).unwrap();
+    let scene = "width = 64\nheight = 48\n[camera]\neye = [0.2, 0.1, 0.3]\ntarget = [0, 0, -1]\n[[light]]\nposition = [0, 0, 0]\n[[model]]\npath = \"m.obj\"\n";
+    let dir = SceneDir::new(&[("m.obj", &cube), ("s.toml", scene)]);
+    let (f, stats, _) = render_full(&dir.load("s.toml"), &Options::default());
+    assert_eq!(stats.culled, 0);
+    assert!(
+        f.rgb.chunks(3).all(|p| p != [0, 0, 0]),
+        "inside the cube every pixel sees a wall"
+    );
+}
+
+#[test]
+fn triangles_crossing_the_camera_plane_are_clipped_not_dropped() {
+    // A ground plane from far behind the eye to far ahead.
+    let obj = "v -100 -1 -100\nv 100 -1 -100\nv 100 -1 100\nv -100 -1 100\nf 1 4 3 2\n";
+    let scene = "width = 64\nheight = 48\n[camera]\neye = [0, 0, 0]\ntarget = [0, 0, -1]\nfar = 1000\n[[light]]\ndirection = [0, -1, 0]\n[[model]]\npath = \"g.obj\"\nfit = false\n[model.material]\nks = [0, 0, 0]\n";
+    let dir = SceneDir::new(&[("g.obj", obj), ("s.toml", scene)]);
+    let (f, stats, _) = render_full(&dir.load("s.toml"), &Options::default());
+    assert!(stats.clipped > 0);
+    // Below the horizon everything is ground, above it nothing.
+    for i in 0..64 {
+        assert_ne!(
+            f.pixel(i, 47),
+            [0; 3],
+            "ground at the bottom row, column {i}"
+        );
+        assert_eq!(f.pixel(i, 0), [0; 3], "sky at the top row, column {i}");
+    }
+    // Flat: N = +Y (the face turns counter-clockwise seen from above), L = +Y.
+    assert_eq!(f.pixel(32, 47), [byte(0.1 * 0.8 + 0.8); 3]);
+}
+
+#[test]
+fn fit_centres_the_bounding_box_and_scales_the_largest_extent_to_two() {
+    let far_away =
+        "v 1000 2000 3000\nv 1010 2000 3000\nv 1010 2005 3000\nv 1000 2005 3000\nf 1 2 3 4\n";
+    let at_origin = "v -1 -0.5 0\nv 1 -0.5 0\nv 1 0.5 0\nv -1 0.5 0\nf 1 2 3 4\n";
+    let scene = "width = 64\nheight = 48\n[[model]]\npath = \"m.obj\"\n";
+    let a = SceneDir::new(&[("m.obj", far_away), ("s.toml", scene)]);
+    let b = SceneDir::new(&[
+        ("m.obj", at_origin),
+        (
+            "s.toml",
+            &scene.replace("path = \"m.obj\"", "path = \"m.obj\"\nfit = false"),
+        ),
+    ]);
+    assert_eq!(render(&a.load("s.toml")), render(&b.load("s.toml")));
+}
+
+#[test]
+fn mtl_keys_fall_back_to_the_model_material_one_by_one() {
+    let obj = "mtllib m.mtl\nv -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\nusemtl half\nf 1 2 3 4\n";
+    // Only Ka given: Kd, Ks, Ns come from the scene's material.
+    let mtl = "newmtl half\nKa 1 0 0.5\n";
+    let dir = SceneDir::new(&[("quad.obj", obj), ("m.mtl", mtl), ("s.toml", &head_on(""))]);
+    let loaded = dir.load("s.toml");
+    assert!(loaded
+        .warnings
+        .iter()
+        .any(|w| w.0.contains("has no Kd, Ks, Ns")));
+    let f = render(&loaded);
+    assert_eq!(
+        f.pixel(32, 24),
+        [byte(0.2 + 0.6), byte(0.6), byte(0.1 + 0.6)]
+    );
+}
+
+#[test]
+fn samples_average_clamped_intensities_and_half_covered_pixels_get_half() {
+    // A black quad whose right edge runs through the middle of pixel
+    // column 32 (x = 32.5 px), so 2 of its 4 sample columns (s = 4, at
+    // 32.125, 32.375, 32.625, 32.875) are inside.
+    let scene = |s: u32| {
+        format!(
+            "width = 64\nheight = 48\nsamples = {s}\nbackground = [1, 1, 1]\nlight = []\nambient = [0, 0, 0]\n\
+             [camera]\neye = [0, 0, 4]\nfov_y_deg = 60\n[[model]]\npath = \"quad.obj\"\nfit = false\n"
+        )
+    };
+    // One pixel is 2*4*tan(30)/48 world units; the edge at 32.5 px is
+    // x = 0.5 px right of the centre line.
+    let px = 2.0 * 4.0 * (30f64).to_radians().tan() / 48.0;
+    let x = 0.5 * px;
+    let obj = format!("v -3 -3 0\nv {x} -3 0\nv {x} 3 0\nv -3 3 0\nf 1 2 3 4\n");
+    let dir = SceneDir::new(&[
+        ("quad.obj", &obj),
+        ("s4.toml", &scene(4)),
+        ("s1.toml", &scene(1)),
+    ]);
+    let f4 = render(&dir.load("s4.toml"));
+    assert_eq!(f4.pixel(31, 24), [0; 3], "fully covered: black");
+    assert_eq!(
+        f4.pixel(32, 24),
+        [byte(0.5); 3],
+        "half covered: half of white"
+    );
+    assert_eq!(f4.pixel(33, 24), [255; 3], "uncovered: background");
+    let f1 = render(&dir.load("s1.toml"));
+    assert_eq!(
+        (f1.pixel(31, 24), f1.pixel(33, 24)),
+        ([0; 3], [255; 3]),
+        "s = 1"
+    );
+}
