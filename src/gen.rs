@@ -59,6 +59,13 @@ const MENGER_DESC: &str =
 const DEFAULT_DESC: &str = "trefoil knot tube ((3,2) torus knot around +Z), 256 x 16 quads, \
 vertex normals";
 
+/// OBJ text of a unit icosphere subdivided `subdivisions` times
+/// (20 * 4^subdivisions triangles), for tests and benches that need a
+/// mesh of a chosen size.
+pub fn icosphere_obj(subdivisions: u32) -> String {
+    icosphere(subdivisions).to_obj("icosphere (generated on demand)")
+}
+
 fn model(file_name: &'static str, description: &'static str, mesh: Mesh) -> GeneratedModel {
     GeneratedModel {
         file_name,

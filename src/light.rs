@@ -141,17 +141,13 @@ pub fn clamp01(i: Vec3) -> Vec3 {
 }
 
 /// The 8-bit value of a clamped intensity: `floor(255 * I + 0.5)`.
+#[inline]
 pub fn to_u8(i: f32) -> u8 {
-    let v = (255.0 * i + 0.5).floor();
-    if v >= 255.0 {
-        255
-    } else if v > 0.0 {
-        #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
-        let b = v as u8;
-        b
-    } else {
-        0
-    }
+    // For the clamped (non-negative) input the cast's truncation is the
+    // floor; the cast saturates at 255 and sends NaN to 0.
+    #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+    let b = (255.0 * i + 0.5) as u8;
+    b
 }
 
 #[cfg(test)]

@@ -68,8 +68,10 @@ pub struct WorldModel {
     /// Closed (every edge used once in each direction, by position) and
     /// oriented outward (positive signed volume).
     pub closed_outward: bool,
-    /// Every world vertex position (for bounds and culling decisions).
+    /// Every world vertex position, by the file's vertex index.
     pub positions: Vec<Vec3>,
+    /// The vertex index of every corner (into [`WorldModel::positions`]).
+    pub corner_vertex: Vec<u32>,
 }
 
 /// Places `mesh` in the world as `spec` says. Vertex normals are computed
@@ -147,6 +149,7 @@ pub fn prepare_with(
         materials: mesh.materials.clone(),
         closed_outward,
         positions,
+        corner_vertex: mesh.corners.iter().map(|c| c.position).collect(),
     }
 }
 

@@ -13,7 +13,7 @@ use rayon::prelude::*;
 use crate::clip::{clip_triangle, ClipOutcome, ClipVertex, ClipVolume, ATTRS};
 use crate::error::{Result, Warning};
 use crate::frame::Frame;
-use crate::light::{clamp01, phong, Terms};
+use crate::light::{clamp01, phong, to_u8, Terms};
 use crate::mesh::Mesh;
 use crate::prepare::{prepare, FaceId, WorldModel};
 use crate::raster::fixed::SubPx;
@@ -170,6 +170,8 @@ pub struct Draw {
     pub model: u32,
     /// Face index within the model.
     pub face: u32,
+    /// Face index over all models (models in order).
+    pub slot: u32,
 }
 
 /// Everything the bands share: setups in draw order, their attribute
@@ -230,16 +232,49 @@ pub fn render_world_surfaces(
     options: &Options,
     want_surfaces: bool,
 ) -> (Frame, Stats, Vec<Surface>) {
-    let run = || render_inner(scene, world, options, want_surfaces);
-    if options.threads == 0 {
-        return run();
+    Renderer::new(options.threads).render_surfaces(scene, world, options, want_surfaces)
+}
+
+/// A renderer that keeps its thread pool between frames (a viewer or a
+/// benchmark makes one and renders many frames with it).
+pub struct Renderer {
+    pool: Option<rayon::ThreadPool>,
+}
+
+impl Renderer {
+    /// A renderer on `threads` workers (0: rayon's global pool, all cores).
+    pub fn new(threads: usize) -> Renderer {
+        let pool = (threads != 0)
+            .then(|| {
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .build()
+                    .ok()
+            })
+            .flatten();
+        Renderer { pool }
     }
-    match rayon::ThreadPoolBuilder::new()
-        .num_threads(options.threads)
-        .build()
-    {
-        Ok(pool) => pool.install(run),
-        Err(_) => run(),
+
+    /// Renders one frame (`options.threads` is ignored: the renderer's
+    /// own pool is used).
+    pub fn render(&mut self, scene: &Scene, world: &World, options: &Options) -> (Frame, Stats) {
+        let (frame, stats, _) = self.render_surfaces(scene, world, options, false);
+        (frame, stats)
+    }
+
+    /// [`Renderer::render`] with the per-sample winners.
+    pub fn render_surfaces(
+        &mut self,
+        scene: &Scene,
+        world: &World,
+        options: &Options,
+        want_surfaces: bool,
+    ) -> (Frame, Stats, Vec<Surface>) {
+        let run = || render_inner(scene, world, options, want_surfaces);
+        match &self.pool {
+            Some(pool) => pool.install(run),
+            None => run(),
+        }
     }
 }
 
@@ -286,15 +321,8 @@ fn render_inner(
     };
     match scene.shading {
         Shading::Flat => {
-            let face_base = face_bases(world);
-            let total = face_base.last().copied().unwrap_or(0) as usize;
-            let cache: Vec<OnceLock<Vec3>> = (0..total * 2).map(|_| OnceLock::new()).collect();
-            let shader = FlatShader {
-                s: base,
-                face_base: &face_base,
-                cache: &cache,
-                computed: AtomicU64::new(0),
-            };
+            let slots = face_bases(world).last().copied().unwrap_or(0) as usize;
+            let shader = FlatShader::new(base, slots, scene.samples);
             if !options.lazy_flat {
                 shader.precompute_all();
             }
@@ -453,12 +481,17 @@ fn build_setups(
         height: f64::from(scene.height),
     };
     let n_attrs = attr_count(scene.shading);
+    let triangles: usize = ctx.world.models.iter().map(|m| m.triangles.len()).sum();
     let mut set = Frameset {
-        setups: Vec::new(),
-        attrs: Vec::new(),
-        draws: Vec::new(),
+        setups: Vec::with_capacity(triangles),
+        attrs: Vec::with_capacity(triangles * n_attrs),
+        draws: Vec::with_capacity(triangles),
     };
     let mut polygon = Vec::with_capacity(9);
+    let mut clip: Vec<DVec4> = Vec::new();
+    let mut outcode: Vec<u8> = Vec::new();
+    let mut screen: Vec<ScreenVertex> = Vec::new();
+    let mut slot_base = 0u32;
     for (m, model) in ctx.world.models.iter().enumerate() {
         let cull_back = match scene.cull {
             Cull::None => false,
@@ -468,69 +501,152 @@ fn build_setups(
             }
         };
         let model_index = u32::try_from(m).unwrap_or(u32::MAX);
-        for tri in &model.triangles {
-            stats.triangles_in += 1;
-            let verts = tri.corners.map(|c| {
-                let p = model.corner_positions[c as usize].as_dvec3();
-                ClipVertex {
-                    clip: *clip_from_world * DVec4::new(p.x, p.y, p.z, 1.0),
-                    attrs: corner_attrs(ctx, model, c as usize, tri.face),
+        // Step 1: every vertex once: clip space, which planes it is
+        // outside, and (inside all of them) its snapped screen position.
+        clip.clear();
+        outcode.clear();
+        screen.clear();
+        for p in &model.positions {
+            let c = *clip_from_world * p.as_dvec3().extend(1.0);
+            let code = volume
+                .distances(c)
+                .iter()
+                .enumerate()
+                .fold(0u8, |acc, (k, &d)| acc | (u8::from(d < 0.0) << k));
+            clip.push(c);
+            outcode.push(code);
+            screen.push(if code == 0 {
+                project(c, &volume)
+            } else {
+                ScreenVertex {
+                    x: SubPx(0),
+                    y: SubPx(0),
+                    inv_w: 0.0,
                 }
             });
-            match clip_triangle(&verts, &volume, &mut polygon) {
-                ClipOutcome::Rejected => {
-                    stats.rejected += 1;
-                    continue;
-                }
-                ClipOutcome::Clipped => stats.clipped += 1,
-                ClipOutcome::Inside => {}
+        }
+        // Step 2: every triangle: reject, set up directly, or clip.
+        for tri in &model.triangles {
+            stats.triangles_in += 1;
+            let vi = tri
+                .corners
+                .map(|c| model.corner_vertex[c as usize] as usize);
+            let codes = vi.map(|i| outcode[i]);
+            let draw = Draw {
+                model: model_index,
+                face: tri.face,
+                slot: slot_base + tri.face,
+            };
+            if codes[0] & codes[1] & codes[2] != 0 {
+                stats.rejected += 1;
+                continue;
             }
-            let screen: Vec<(ScreenVertex, [f64; ATTRS])> =
-                polygon.iter().map(|v| project(v, &volume)).collect();
-            let mut any = false;
-            for k in 1..screen.len() - 1 {
-                let tri3 = [screen[0], screen[k], screen[k + 1]];
-                let draw = u32::try_from(set.draws.len()).unwrap_or(u32::MAX);
-                let Some(mut s) = setup(&tri3.map(|t| t.0), grid, draw) else {
-                    continue;
+            if codes[0] | codes[1] | codes[2] == 0 {
+                let sv = vi.map(|i| screen[i]);
+                let attrs = if n_attrs == 0 {
+                    [[0.0; ATTRS]; 3]
+                } else {
+                    let mut a = [[0.0; ATTRS]; 3];
+                    for k in 0..3 {
+                        let raw = corner_attrs(ctx, model, tri.corners[k] as usize, tri.face);
+                        a[k] = raw.map(|x| f64::from(x) * sv[k].inv_w);
+                    }
+                    a
                 };
-                if cull_back && s.back {
-                    stats.culled += 1;
-                    any = true;
-                    continue;
+                if !push_triangle(&mut set, grid, sv, &attrs, n_attrs, cull_back, draw, stats) {
+                    stats.rejected += 1;
                 }
-                s.attr_first = u32::try_from(set.attrs.len()).unwrap_or(u32::MAX);
-                let px = tri3.map(|t| t.0.x.to_px());
-                let py = tri3.map(|t| t.0.y.to_px());
-                for a in 0..n_attrs {
-                    set.attrs.push(Plane::through(px, py, tri3.map(|t| t.1[a])));
-                }
-                set.draws.push(Draw {
-                    model: model_index,
-                    face: tri.face,
-                });
-                set.setups.push(s);
-                stats.drawn += 1;
-                any = true;
+                continue;
+            }
+            let verts = [0, 1, 2].map(|k| ClipVertex {
+                clip: clip[vi[k]],
+                attrs: corner_attrs(ctx, model, tri.corners[k] as usize, tri.face),
+            });
+            if clip_triangle(&verts, &volume, &mut polygon) == ClipOutcome::Rejected {
+                stats.rejected += 1;
+                continue;
+            }
+            stats.clipped += 1;
+            let mut projected = [(
+                ScreenVertex {
+                    x: SubPx(0),
+                    y: SubPx(0),
+                    inv_w: 0.0,
+                },
+                [0.0f64; ATTRS],
+            ); 9];
+            for (o, v) in projected.iter_mut().zip(&polygon) {
+                let sv = project(v.clip, &volume);
+                *o = (sv, v.attrs.map(|a| f64::from(a) * sv.inv_w));
+            }
+            let mut any = false;
+            for k in 1..polygon.len().min(9) - 1 {
+                let tri3 = [projected[0], projected[k], projected[k + 1]];
+                any |= push_triangle(
+                    &mut set,
+                    grid,
+                    tri3.map(|t| t.0),
+                    &tri3.map(|t| t.1),
+                    n_attrs,
+                    cull_back,
+                    draw,
+                    stats,
+                );
             }
             if !any {
                 stats.rejected += 1;
             }
         }
+        slot_base = slot_base.saturating_add(u32::try_from(model.faces.len()).unwrap_or(u32::MAX));
     }
     set
 }
 
-/// Perspective divide, viewport and snapping; attributes over w.
-fn project(v: &ClipVertex, volume: &ClipVolume) -> (ScreenVertex, [f64; ATTRS]) {
-    let inv_w = 1.0 / v.clip.w;
-    let (px, py) = transform::pixel_from_ndc(v.clip.x * inv_w, v.clip.y * inv_w, 1, 1);
-    let sv = ScreenVertex {
+/// Sets up one screen triangle and appends it (unless it covers no sample
+/// or is culled). Returns whether it was drawn or culled.
+#[allow(clippy::too_many_arguments)]
+fn push_triangle(
+    set: &mut Frameset,
+    grid: &Grid,
+    sv: [ScreenVertex; 3],
+    attrs_over_w: &[[f64; ATTRS]; 3],
+    n_attrs: usize,
+    cull_back: bool,
+    draw: Draw,
+    stats: &mut Stats,
+) -> bool {
+    let index = u32::try_from(set.draws.len()).unwrap_or(u32::MAX);
+    let Some(mut s) = setup(&sv, grid, index) else {
+        return false;
+    };
+    if cull_back && s.back {
+        stats.culled += 1;
+        return true;
+    }
+    s.attr_first = u32::try_from(set.attrs.len()).unwrap_or(u32::MAX);
+    if n_attrs > 0 {
+        let px = sv.map(|t| t.x.to_px());
+        let py = sv.map(|t| t.y.to_px());
+        for a in 0..n_attrs {
+            set.attrs
+                .push(Plane::through(px, py, attrs_over_w.map(|t| t[a])));
+        }
+    }
+    set.draws.push(draw);
+    set.setups.push(s);
+    stats.drawn += 1;
+    true
+}
+
+/// Perspective divide, viewport and snapping.
+fn project(clip: DVec4, volume: &ClipVolume) -> ScreenVertex {
+    let inv_w = 1.0 / clip.w;
+    let (px, py) = transform::pixel_from_ndc(clip.x * inv_w, clip.y * inv_w, 1, 1);
+    ScreenVertex {
         x: SubPx::snap(px * volume.width),
         y: SubPx::snap(py * volume.height),
         inv_w,
-    };
-    (sv, v.attrs.map(|a| f64::from(a) * inv_w))
+    }
 }
 
 /// The band height in pixel rows.
@@ -643,38 +759,92 @@ impl Surfaces<'_> {
 }
 
 /// Flat: one colour per face and side, computed the first time the face
-/// wins a sample.
+/// wins a sample: as 8-bit bytes for one sample a pixel, as clamped floats
+/// (to be averaged) for more.
 struct FlatShader<'a> {
     s: Surfaces<'a>,
-    face_base: &'a [u32],
-    cache: &'a [OnceLock<Vec3>],
+    /// `0x01RRGGBB` once computed, 0 before; per face slot and side.
+    bytes: Vec<std::sync::atomic::AtomicU32>,
+    /// Clamped colours, only when supersampling.
+    floats: Vec<OnceLock<Vec3>>,
     computed: AtomicU64,
 }
 
-impl FlatShader<'_> {
-    fn colour(&self, model: u32, face: u32, back: bool) -> Vec3 {
-        let idx = (self.face_base[model as usize] + face) as usize * 2 + usize::from(back);
-        *self.cache[idx].get_or_init(|| {
-            self.computed.fetch_add(1, Ordering::Relaxed);
-            let m = &self.s.ctx.world.models[model as usize];
-            let f = &m.faces[face as usize];
-            let n = if back { -f.unit_normal } else { f.unit_normal };
+impl<'a> FlatShader<'a> {
+    fn new(s: Surfaces<'a>, slots: usize, samples: u32) -> Self {
+        FlatShader {
+            s,
+            bytes: (0..slots * 2)
+                .map(|_| std::sync::atomic::AtomicU32::new(0))
+                .collect(),
+            floats: if samples > 1 {
+                (0..slots * 2).map(|_| OnceLock::new()).collect()
+            } else {
+                Vec::new()
+            },
+            computed: AtomicU64::new(0),
+        }
+    }
+
+    /// The clamped colour of a face side, from the contract's equation.
+    fn compute(&self, d: Draw, back: bool) -> Vec3 {
+        let m = &self.s.ctx.world.models[d.model as usize];
+        let f = &m.faces[d.face as usize];
+        let n = if back { -f.unit_normal } else { f.unit_normal };
+        clamp01(
             self.s
                 .ctx
-                .phong(f.centroid, n, &m.materials[f.material as usize])
-        })
+                .phong(f.centroid, n, &m.materials[f.material as usize]),
+        )
+    }
+
+    fn colour_bytes(&self, d: Draw, back: bool) -> [u8; 3] {
+        let cell = &self.bytes[d.slot as usize * 2 + usize::from(back)];
+        let v = cell.load(Ordering::Relaxed);
+        let v = if v != 0 {
+            v
+        } else {
+            let c = self.compute(d, back);
+            let packed = 0x0100_0000
+                | (u32::from(to_u8(c.x)) << 16)
+                | (u32::from(to_u8(c.y)) << 8)
+                | u32::from(to_u8(c.z));
+            if cell
+                .compare_exchange(0, packed, Ordering::Relaxed, Ordering::Relaxed)
+                .is_ok()
+            {
+                self.computed.fetch_add(1, Ordering::Relaxed);
+            }
+            packed
+        };
+        let [_, r, g, b] = v.to_be_bytes();
+        [r, g, b]
+    }
+
+    fn colour(&self, d: Draw, back: bool) -> Vec3 {
+        match self.floats.get(d.slot as usize * 2 + usize::from(back)) {
+            Some(cell) => *cell.get_or_init(|| {
+                self.computed.fetch_add(1, Ordering::Relaxed);
+                self.compute(d, back)
+            }),
+            None => self.compute(d, back),
+        }
     }
 
     fn precompute_all(&self) {
+        let mut slot = 0u32;
         for (mi, m) in self.s.ctx.world.models.iter().enumerate() {
             for fi in 0..m.faces.len() {
+                let d = Draw {
+                    model: u32::try_from(mi).unwrap_or(0),
+                    face: u32::try_from(fi).unwrap_or(0),
+                    slot,
+                };
                 for back in [false, true] {
-                    self.colour(
-                        u32::try_from(mi).unwrap_or(0),
-                        u32::try_from(fi).unwrap_or(0),
-                        back,
-                    );
+                    self.colour_bytes(d, back);
+                    self.colour(d, back);
                 }
+                slot += 1;
             }
         }
     }
@@ -684,8 +854,17 @@ impl Shader for FlatShader<'_> {
     #[inline]
     fn shade(&self, id: u32, _px: f32, _py: f32) -> Vec3 {
         let setup = &self.s.setups[id as usize];
-        let d = self.s.draws[setup.draw as usize];
-        self.colour(d.model, d.face, setup.back)
+        self.colour(self.s.draws[setup.draw as usize], setup.back)
+    }
+
+    #[inline]
+    fn shade_u8(&self, id: u32, _px: f32, _py: f32) -> [u8; 3] {
+        let setup = &self.s.setups[id as usize];
+        self.colour_bytes(self.s.draws[setup.draw as usize], setup.back)
+    }
+
+    fn constant_for(&self, _id: u32) -> bool {
+        true
     }
 }
 

@@ -255,6 +255,23 @@ impl<'a, S> WithSpheres<'a, S> {
 
 impl<S: Shader> Shader for WithSpheres<'_, S> {
     #[inline]
+    fn shade_u8(&self, id: u32, px: f32, py: f32) -> [u8; 3] {
+        if (id as usize) < self.first_id {
+            return self.inner.shade_u8(id, px, py);
+        }
+        let c = crate::light::clamp01(self.shade(id, px, py));
+        [
+            crate::light::to_u8(c.x),
+            crate::light::to_u8(c.y),
+            crate::light::to_u8(c.z),
+        ]
+    }
+
+    fn constant_for(&self, id: u32) -> bool {
+        (id as usize) < self.first_id && self.inner.constant_for(id)
+    }
+
+    #[inline]
     fn shade(&self, id: u32, px: f32, py: f32) -> Vec3 {
         let i = id as usize;
         if i < self.first_id {

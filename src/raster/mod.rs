@@ -65,7 +65,7 @@ pub fn signed_area2(x: [i64; 3], y: [i64; 3]) -> i64 {
 }
 
 /// The sample grid of a frame: `samples` points a pixel side.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Grid {
     /// Samples a side per pixel, 1..=16.
     pub samples: u32,
@@ -73,6 +73,8 @@ pub struct Grid {
     pub cols: i64,
     /// Sample rows (`height * samples`).
     pub rows: i64,
+    /// `1 / samples`.
+    pub inv_samples: f32,
 }
 
 impl Grid {
@@ -82,18 +84,19 @@ impl Grid {
             samples,
             cols: i64::from(width) * i64::from(samples),
             rows: i64::from(height) * i64::from(samples),
+            #[allow(clippy::cast_precision_loss)]
+            inv_samples: 1.0 / samples.max(1) as f32,
         }
     }
 
     /// Pixel coordinate of the centre of sample column (or row) `c`:
-    /// `(c + 0.5) / samples`.
+    /// `(c + 0.5) / samples` (as `(c + 0.5) * (1 / samples)`, exact for
+    /// power-of-two sample counts).
     #[inline]
     pub fn coord(&self, c: i64) -> f32 {
         #[allow(clippy::cast_precision_loss)]
         let cf = c as f32;
-        #[allow(clippy::cast_precision_loss)]
-        let s = self.samples as f32;
-        (cf + 0.5) / s
+        (cf + 0.5) * self.inv_samples
     }
 }
 

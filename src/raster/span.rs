@@ -19,6 +19,21 @@ pub trait Shader: Sync {
     /// coordinates) won by surface `id`: a triangle's index in the frame's
     /// setup list, or past its end a sphere.
     fn shade(&self, id: u32, px: f32, py: f32) -> Vec3;
+
+    /// The 8-bit colour of a sample with one sample a pixel: by default
+    /// [`Shader::shade`] clamped and rounded; a shader with a per-surface
+    /// colour (flat) caches the bytes.
+    #[inline]
+    fn shade_u8(&self, id: u32, px: f32, py: f32) -> [u8; 3] {
+        let c = clamp01(self.shade(id, px, py));
+        [to_u8(c.x), to_u8(c.y), to_u8(c.z)]
+    }
+
+    /// Whether surface `id`'s colour is the same at every sample (so a run
+    /// of samples it won can reuse it).
+    fn constant_for(&self, _id: u32) -> bool {
+        false
+    }
 }
 
 /// The samples of a band of whole pixel rows: depth (`1/w`, 0 = nothing)
@@ -94,15 +109,32 @@ impl Band {
             let depth = &mut self.depth[base + lo..=base + hi];
             let id = &mut self.id[base + lo..=base + hi];
             stats.tested += (hi - lo + 1) as u64;
-            for (k, (d, i)) in depth.iter_mut().zip(id.iter_mut()).enumerate() {
-                let c = c_lo + k as i64;
-                let z = setup.inv_w.at_row(row_depth, grid.coord(c));
-                if z > *d {
-                    *d = z;
-                    *i = index;
-                    stats.written += 1;
-                    if let Some(shader) = immediate {
-                        self.color[base + lo + k] = shader.shade(index, grid.coord(c), py);
+            let a = setup.inv_w.a;
+            let x0 = setup.inv_w.x0;
+            match immediate {
+                None => {
+                    // Branch-free so that it vectorises: every lane computes
+                    // its depth from the plane; strict `>` keeps ties.
+                    let mut written = 0u64;
+                    for (k, (d, i)) in depth.iter_mut().zip(id.iter_mut()).enumerate() {
+                        let z = row_depth + a * (grid.coord(c_lo + k as i64) - x0);
+                        let win = z > *d;
+                        *d = if win { z } else { *d };
+                        *i = if win { index } else { *i };
+                        written += u64::from(win);
+                    }
+                    stats.written += written;
+                }
+                Some(shader) => {
+                    for (k, (d, i)) in depth.iter_mut().zip(id.iter_mut()).enumerate() {
+                        let c = c_lo + k as i64;
+                        let z = setup.inv_w.at_row(row_depth, grid.coord(c));
+                        if z > *d {
+                            *d = z;
+                            *i = index;
+                            stats.written += 1;
+                            self.color[base + lo + k] = shader.shade(index, grid.coord(c), py);
+                        }
                     }
                 }
             }
@@ -126,6 +158,41 @@ impl Band {
         #[allow(clippy::cast_precision_loss)]
         let inv_count = 1.0 / (s * s) as f32;
         let immediate = !self.color.is_empty();
+        let bg = [
+            to_u8(clamp01(background).x),
+            to_u8(clamp01(background).y),
+            to_u8(clamp01(background).z),
+        ];
+        if s == 1 && !immediate {
+            // One sample a pixel: shade straight to bytes; a run of pixels
+            // won by one constant-colour surface reuses its bytes.
+            let mut last = (NONE, bg);
+            for r in 0..self.rows {
+                let py = grid.coord(self.row0 + r);
+                let ids = &self.id[usize::try_from(r * self.cols).unwrap_or(0)..]
+                    [..usize::try_from(self.cols).unwrap_or(0)];
+                let out =
+                    &mut rgb[usize::try_from(r * self.cols * 3).unwrap_or(0)..][..ids.len() * 3];
+                for (c, (&id, px)) in ids.iter().zip(out.chunks_exact_mut(3)).enumerate() {
+                    let bytes = if id == NONE {
+                        bg
+                    } else if id == last.0 {
+                        last.1
+                    } else {
+                        *shaded += 1;
+                        let b = shader.shade_u8(id, grid.coord(c as i64), py);
+                        last = if shader.constant_for(id) {
+                            (id, b)
+                        } else {
+                            (NONE, bg)
+                        };
+                        b
+                    };
+                    px.copy_from_slice(&bytes);
+                }
+            }
+            return;
+        }
         for pj in 0..pixel_rows {
             for pi in 0..width {
                 let mut sum = Vec3::ZERO;
