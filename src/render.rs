@@ -912,3 +912,58 @@ impl Shader for GouraudShader<'_> {
             .attr3(setup, if setup.back { 3 } else { 0 }, px, py, inv_w)
     }
 }
+
+/// The world point the renderer interpolates (perspective-correctly, as
+/// faceted and phong shading do) at every sample of the grid, `None` where
+/// no triangle wins; for tests of the interpolation (spheres are left out).
+pub fn surface_points(scene: &Scene, world: &World) -> Vec<Option<Vec3>> {
+    let mut faceted = scene.clone();
+    faceted.shading = Shading::Faceted;
+    faceted.spheres.clear();
+    let grid = Grid::new(faceted.width, faceted.height, faceted.samples);
+    let clip_from_world =
+        transform::clip_from_world(&faceted.camera, faceted.width, faceted.height);
+    let ctx = ShadeContext {
+        scene: &faceted,
+        world,
+        terms: Terms::ALL,
+    };
+    let mut stats = Stats::default();
+    let set = build_setups(
+        &ctx,
+        &grid,
+        &clip_from_world,
+        &Options::NO_SHORTCUTS,
+        &mut stats,
+    );
+    let surfaces = Surfaces {
+        setups: &set.setups,
+        attrs: &set.attrs,
+        draws: &set.draws,
+        ctx: &ctx,
+    };
+    let mut band = Band::default();
+    band.reset(0, grid.rows, grid.cols, false);
+    let mut st = BandStats::default();
+    for i in 0..set.setups.len() {
+        band.draw::<GouraudShader<'_>>(
+            &grid,
+            &set.setups,
+            u32::try_from(i).unwrap_or(u32::MAX),
+            None,
+            &mut st,
+        );
+    }
+    band.id
+        .iter()
+        .enumerate()
+        .map(|(k, &id)| {
+            (id != NONE).then(|| {
+                let k = i64::try_from(k).unwrap_or(0);
+                let (px, py) = (grid.coord(k % grid.cols), grid.coord(k / grid.cols));
+                let setup = &set.setups[id as usize];
+                surfaces.attr3(setup, 0, px, py, setup.inv_w.at(px, py))
+            })
+        })
+        .collect()
+}
