@@ -700,6 +700,16 @@ impl Bands<'_> {
         let shaded = AtomicU64::new(0);
         let row_bytes = scene.width as usize * 3;
         let immediate = !self.options.deferred;
+        // Flat with one sample a pixel: colours go straight into the frame
+        // (the visibility of a constant colour needs no second pass).
+        let direct = scene.shading == Shading::Flat
+            && scene.samples == 1
+            && self.spheres.is_empty()
+            && self.ids.is_none()
+            && self.options.deferred
+            && self.options.lazy_flat;
+        let bg = clamp01(scene.background);
+        let bg = [to_u8(bg.x), to_u8(bg.y), to_u8(bg.z)];
         frame
             .rgb
             .par_chunks_mut(row_bytes * rows_per_band as usize)
@@ -708,8 +718,20 @@ impl Bands<'_> {
             .for_each_init(Band::default, |band, (b, (rgb, bin))| {
                 let row0 = i64::try_from(b).unwrap_or(0) * band_sample_rows;
                 let rows = i64::try_from(rgb.len() / row_bytes).unwrap_or(0) * s;
-                band.reset(row0, rows, grid.cols, immediate);
+                band.reset(row0, rows, grid.cols, immediate, !direct);
                 let mut st = BandStats::default();
+                if direct {
+                    for px in rgb.chunks_exact_mut(3) {
+                        px.copy_from_slice(&bg);
+                    }
+                    for &i in bin {
+                        band.draw_direct(grid, self.setups, i, shader, rgb, &mut st);
+                    }
+                    tested.fetch_add(st.tested, Ordering::Relaxed);
+                    written.fetch_add(st.written, Ordering::Relaxed);
+                    shaded.fetch_add(st.shaded, Ordering::Relaxed);
+                    return;
+                }
                 for &i in bin {
                     band.draw(grid, self.setups, i, immediate.then_some(shader), &mut st);
                 }
@@ -943,7 +965,7 @@ pub fn surface_points(scene: &Scene, world: &World) -> Vec<Option<Vec3>> {
         ctx: &ctx,
     };
     let mut band = Band::default();
-    band.reset(0, grid.rows, grid.cols, false);
+    band.reset(0, grid.rows, grid.cols, false, true);
     let mut st = BandStats::default();
     for i in 0..set.setups.len() {
         band.draw::<GouraudShader<'_>>(

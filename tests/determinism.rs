@@ -84,7 +84,14 @@ fn every_layout_and_shortcut_gives_the_same_bytes() {
                     base.rgb.iter().any(|&b| b != 0),
                     "{model} {shading}: something is drawn"
                 );
+                // Without the per-sample winners (which some fast paths skip).
+                let world = scanline::render::World::new(&loaded, true);
                 for (what, opts) in variants() {
+                    let (plain, _) = scanline::render::render_world(&loaded.scene, &world, &opts);
+                    assert!(
+                        plain == base,
+                        "{model} {shading} s={samples}: {what} (no winners) changed the image"
+                    );
                     let (f, _, surfaces) = render_full(&loaded, &opts);
                     assert!(
                         f == base,

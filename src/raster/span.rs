@@ -61,11 +61,14 @@ pub struct BandStats {
     pub tested: u64,
     /// Samples that passed the depth test (stores).
     pub written: u64,
+    /// Colour look-ups of the direct (flat) path.
+    pub shaded: u64,
 }
 
 impl Band {
-    /// Resizes and clears the band for sample rows `row0..row0 + rows`.
-    pub fn reset(&mut self, row0: i64, rows: i64, cols: i64, immediate: bool) {
+    /// Resizes and clears the band for sample rows `row0..row0 + rows`
+    /// (the ids only if `ids`, the colours only if `immediate`).
+    pub fn reset(&mut self, row0: i64, rows: i64, cols: i64, immediate: bool, ids: bool) {
         self.row0 = row0;
         self.rows = rows;
         self.cols = cols;
@@ -73,7 +76,9 @@ impl Band {
         self.depth.clear();
         self.depth.resize(n, 0.0);
         self.id.clear();
-        self.id.resize(n, NONE);
+        if ids {
+            self.id.resize(n, NONE);
+        }
         self.color.clear();
         if immediate {
             self.color.resize(n, Vec3::ZERO);
@@ -136,6 +141,53 @@ impl Band {
                             self.color[base + lo + k] = shader.shade(index, grid.coord(c), py);
                         }
                     }
+                }
+            }
+        }
+    }
+
+    /// One sample a pixel, a colour per surface (flat): depth-tests every
+    /// pixel of `setup` and writes its 8-bit colour straight into `rgb` (the
+    /// band's rows), looking the colour up the first time the triangle wins
+    /// a pixel. The band's `rgb` must start as the background.
+    #[inline]
+    pub fn draw_direct<S: Shader>(
+        &mut self,
+        grid: &Grid,
+        setups: &[Setup],
+        index: u32,
+        shader: &S,
+        rgb: &mut [u8],
+        stats: &mut BandStats,
+    ) {
+        let setup = &setups[index as usize];
+        let r_lo = setup.rows.0.max(self.row0);
+        let r_hi = setup.rows.1.min(self.row0 + self.rows - 1);
+        let mut colour: Option<[u8; 3]> = None;
+        for r in r_lo..=r_hi {
+            let Some((c_lo, c_hi)) = setup.span(r) else {
+                continue;
+            };
+            let py = grid.coord(r);
+            let row_depth = setup.inv_w.row(py);
+            let base = usize::try_from((r - self.row0) * self.cols).unwrap_or(0);
+            let (lo, hi) = (
+                usize::try_from(c_lo).unwrap_or(0),
+                usize::try_from(c_hi).unwrap_or(0),
+            );
+            let depth = &mut self.depth[base + lo..=base + hi];
+            let out = &mut rgb[(base + lo) * 3..(base + hi + 1) * 3];
+            stats.tested += (hi - lo + 1) as u64;
+            for (k, (d, px)) in depth.iter_mut().zip(out.chunks_exact_mut(3)).enumerate() {
+                let z = setup.inv_w.at_row(row_depth, grid.coord(c_lo + k as i64));
+                if z > *d {
+                    *d = z;
+                    stats.written += 1;
+                    let c = *colour.get_or_insert_with(|| {
+                        stats.shaded += 1;
+                        shader.shade_u8(index, grid.coord(c_lo + k as i64), py)
+                    });
+                    px.copy_from_slice(&c);
                 }
             }
         }
