@@ -172,6 +172,8 @@ pub struct Draw {
     pub face: u32,
     /// Face index over all models (models in order).
     pub slot: u32,
+    /// Index of the triangle in [`WorldModel::triangles`].
+    pub triangle: u32,
 }
 
 /// Everything the bands share: setups in draw order, their attribute
@@ -526,7 +528,7 @@ fn build_setups(
             });
         }
         // Step 2: every triangle: reject, set up directly, or clip.
-        for tri in &model.triangles {
+        for (t, tri) in model.triangles.iter().enumerate() {
             stats.triangles_in += 1;
             let vi = tri
                 .corners
@@ -536,6 +538,7 @@ fn build_setups(
                 model: model_index,
                 face: tri.face,
                 slot: slot_base + tri.face,
+                triangle: u32::try_from(t).unwrap_or(u32::MAX),
             };
             if codes[0] & codes[1] & codes[2] != 0 {
                 stats.rejected += 1;
@@ -861,6 +864,7 @@ impl<'a> FlatShader<'a> {
                     model: u32::try_from(mi).unwrap_or(0),
                     face: u32::try_from(fi).unwrap_or(0),
                     slot,
+                    triangle: 0,
                 };
                 for back in [false, true] {
                     self.colour_bytes(d, back);
@@ -935,18 +939,48 @@ impl Shader for GouraudShader<'_> {
     }
 }
 
-/// The world point the renderer interpolates (perspective-correctly, as
-/// faceted and phong shading do) at every sample of the grid, `None` where
-/// no triangle wins; for tests of the interpolation (spheres are left out).
-pub fn surface_points(scene: &Scene, world: &World) -> Vec<Option<Vec3>> {
-    let mut faceted = scene.clone();
-    faceted.shading = Shading::Faceted;
-    faceted.spheres.clear();
-    let grid = Grid::new(faceted.width, faceted.height, faceted.samples);
-    let clip_from_world =
-        transform::clip_from_world(&faceted.camera, faceted.width, faceted.height);
+/// What the renderer evaluates the lighting with at one sample: the
+/// winning surface and the P, N and material of SCENE.md's table for the
+/// scene's shading mode (for `gouraud`, the surface point and interpolated
+/// normal, with the triangle's corners to weigh the vertex colours).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SampleGeometry {
+    /// What won the sample.
+    pub surface: Surface,
+    /// View depth `w` of the winner at the sample.
+    pub depth: f32,
+    /// Where the lighting is evaluated (flat: the face centroid).
+    pub p: Vec3,
+    /// Its unit normal, after the two-sided negation.
+    pub n: Vec3,
+    /// The winner is clockwise on screen (its back faces the viewer), or
+    /// the inside of a sphere.
+    pub back: bool,
+    /// The material.
+    pub material: Material,
+    /// The world triangle (model, corner indices into the model's corner
+    /// arrays) for mesh surfaces.
+    pub corners: Option<(u32, [u32; 3])>,
+    /// The perspective-correct surface point (equal to `p` but for flat).
+    pub surface_point: Vec3,
+}
+
+/// The [`SampleGeometry`] of every sample of the grid (row-major over the
+/// `width * samples` by `height * samples` grid), `None` for background.
+/// `world` must have vertex normals for gouraud and phong. This is the same
+/// setup, coverage, depth test and interpolation as a render.
+pub fn sample_geometry(scene: &Scene, world: &World) -> Vec<Option<SampleGeometry>> {
+    // Interpolate P and N (the phong layout) whatever the mode.
+    let mut layout = scene.clone();
+    layout.shading = if world.vertex_normals {
+        Shading::Phong
+    } else {
+        Shading::Faceted
+    };
+    let grid = Grid::new(scene.width, scene.height, scene.samples);
+    let clip_from_world = transform::clip_from_world(&scene.camera, scene.width, scene.height);
     let ctx = ShadeContext {
-        scene: &faceted,
+        scene: &layout,
         world,
         terms: Terms::ALL,
     };
@@ -958,6 +992,7 @@ pub fn surface_points(scene: &Scene, world: &World) -> Vec<Option<Vec3>> {
         &Options::NO_SHORTCUTS,
         &mut stats,
     );
+    let spheres = sphere::prepare_spheres(scene, &clip_from_world);
     let surfaces = Surfaces {
         setups: &set.setups,
         attrs: &set.attrs,
@@ -976,16 +1011,92 @@ pub fn surface_points(scene: &Scene, world: &World) -> Vec<Option<Vec3>> {
             &mut st,
         );
     }
+    sphere::draw_spheres::<GouraudShader<'_>>(
+        &mut band,
+        &grid,
+        &spheres,
+        set.setups.len(),
+        None,
+        &mut st,
+    );
+    let n_setups = set.setups.len();
     band.id
         .iter()
         .enumerate()
         .map(|(k, &id)| {
-            (id != NONE).then(|| {
-                let k = i64::try_from(k).unwrap_or(0);
-                let (px, py) = (grid.coord(k % grid.cols), grid.coord(k / grid.cols));
-                let setup = &set.setups[id as usize];
-                surfaces.attr3(setup, 0, px, py, setup.inv_w.at(px, py))
+            if id == NONE {
+                return None;
+            }
+            let k = i64::try_from(k).unwrap_or(0);
+            let (px, py) = (grid.coord(k % grid.cols), grid.coord(k / grid.cols));
+            let i = id as usize;
+            if i >= n_setups {
+                let sp = &spheres[i - n_setups];
+                let hit = sp.hit(f64::from(px), f64::from(py))?;
+                let p = sp.rays.eye + sp.rays.dir(f64::from(px), f64::from(py)) * hit.t;
+                let n = (p - sp.center).normalize_or_zero();
+                #[allow(clippy::cast_possible_truncation)]
+                return Some(SampleGeometry {
+                    surface: Surface::Sphere(u32::try_from(i - n_setups).unwrap_or(u32::MAX)),
+                    depth: hit.t as f32,
+                    p: p.as_vec3(),
+                    n: if hit.inside {
+                        -n.as_vec3()
+                    } else {
+                        n.as_vec3()
+                    },
+                    back: hit.inside,
+                    material: sp.material,
+                    corners: None,
+                    surface_point: p.as_vec3(),
+                });
+            }
+            let setup = &set.setups[i];
+            let d = set.draws[setup.draw as usize];
+            let model = &world.models[d.model as usize];
+            let face = &model.faces[d.face as usize];
+            let inv_w = setup.inv_w.at(px, py);
+            let point = surfaces.attr3(setup, 0, px, py, inv_w);
+            let mut n = face.unit_normal;
+            if world.vertex_normals && matches!(scene.shading, Shading::Phong | Shading::Gouraud) {
+                let interpolated = surfaces.attr3(setup, 3, px, py, inv_w).normalize_or_zero();
+                if interpolated != Vec3::ZERO {
+                    n = interpolated;
+                }
+            }
+            if setup.back {
+                n = -n;
+            }
+            let tri = model.triangles[d.triangle as usize];
+            Some(SampleGeometry {
+                surface: Surface::Face(FaceId {
+                    model: d.model,
+                    face: d.face,
+                }),
+                depth: 1.0 / inv_w,
+                p: if scene.shading == Shading::Flat {
+                    face.centroid
+                } else {
+                    point
+                },
+                n,
+                back: setup.back,
+                material: model.materials[face.material as usize],
+                corners: Some((d.model, tri.corners)),
+                surface_point: point,
             })
         })
+        .collect()
+}
+
+/// The world point the renderer interpolates (perspective-correctly, as
+/// faceted and phong shading do) at every sample of the grid, `None` where
+/// no triangle wins; for tests of the interpolation (spheres are left out).
+pub fn surface_points(scene: &Scene, world: &World) -> Vec<Option<Vec3>> {
+    let mut meshes_only = scene.clone();
+    meshes_only.spheres.clear();
+    sample_geometry(&meshes_only, world)
+        .into_iter()
+        .map(|g| g.map(|g| g.surface_point))
         .collect()
 }
