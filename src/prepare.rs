@@ -4,9 +4,8 @@
 //! `cull = "auto"` needs (SCENE.md "Normals" and "Exactness of every
 //! shortcut").
 
-use std::collections::HashMap;
-
 use glam::{DMat3, DMat4, DVec3, Vec3};
+use rustc_hash::FxHashMap as HashMap;
 
 use crate::mesh::Mesh;
 use crate::scene::{Material, ModelSpec};
@@ -264,7 +263,7 @@ fn compute_corner_normals(
     crease_deg: f32,
 ) -> Vec<Vec3> {
     // Faces at each model-space position (welded by value).
-    let mut faces_at: HashMap<[u32; 3], Vec<u32>> = HashMap::new();
+    let mut faces_at: HashMap<[u32; 3], Vec<u32>> = HashMap::default();
     for (f, poly) in mesh.polygons.iter().enumerate() {
         for c in mesh.corners_of(poly) {
             let list = faces_at
@@ -277,6 +276,20 @@ fn compute_corner_normals(
         }
     }
     let crease = f64::from(crease_deg).to_radians();
+    let cos_crease = crease.cos();
+    // "Within the crease angle", inclusive, measured robustly by atan2; the
+    // dot product decides the cases far from the boundary (the unit
+    // normals are within 1e-7 of length 1, so 1e-6 of margin is safe).
+    let within = |a: DVec3, b: DVec3| {
+        let dot = a.dot(b);
+        if dot > cos_crease + 1e-6 {
+            true
+        } else if dot < cos_crease - 1e-6 {
+            false
+        } else {
+            a.cross(b).length().atan2(dot) <= crease + 1e-9
+        }
+    };
     let mut out = vec![Vec3::ZERO; mesh.corners.len()];
     for (f, poly) in mesh.polygons.iter().enumerate() {
         let face = &faces[f];
@@ -291,10 +304,7 @@ fn compute_corner_normals(
                         for &g in list {
                             let other = &faces[g as usize];
                             let u = other.unit_normal.as_dvec3();
-                            // Angle between unit normals, robust near 0 and
-                            // 180 degrees; "within" is inclusive.
-                            let angle = own.cross(u).length().atan2(own.dot(u));
-                            if g as usize == f || (u != DVec3::ZERO && angle <= crease + 1e-9) {
+                            if g as usize == f || (u != DVec3::ZERO && within(own, u)) {
                                 sum += other.normal.as_dvec3();
                             }
                         }
@@ -317,13 +327,13 @@ fn compute_corner_normals(
 /// Whether every boundary edge (by welded world position) is used exactly
 /// once in each direction, and the signed volume is positive.
 fn is_closed_outward(mesh: &Mesh, corner_positions: &[Vec3], triangles: &[WorldTriangle]) -> bool {
-    let mut ids: HashMap<[u32; 3], u32> = HashMap::new();
+    let mut ids: HashMap<[u32; 3], u32> = HashMap::default();
     let mut id_of = |p: Vec3| {
         let n = u32::try_from(ids.len()).unwrap_or(u32::MAX);
         *ids.entry(weld_key(p)).or_insert(n)
     };
     let corner_ids: Vec<u32> = corner_positions.iter().map(|&p| id_of(p)).collect();
-    let mut edges: HashMap<(u32, u32), i32> = HashMap::new();
+    let mut edges: HashMap<(u32, u32), i32> = HashMap::default();
     for poly in &mesh.polygons {
         let n = poly.count as usize;
         for k in 0..n {
@@ -442,6 +452,91 @@ mod tests {
         let tris = triangulate(&star, DVec3::Z);
         assert_eq!(tris.len(), 8);
         assert!((check_cover(&star, &tris) - shoelace).abs() < 1e-12);
+    }
+
+    fn cube_mesh() -> Mesh {
+        let text = crate::gen::all_models()
+            .into_iter()
+            .find(|m| m.file_name == "cube.obj")
+            .map(|m| m.obj)
+            .unwrap();
+        Mesh::parse(
+            &text,
+            std::path::Path::new("cube.obj"),
+            &Material::MODEL_DEFAULT,
+            &mut |_| Err(String::new()),
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn crease_angle_is_inclusive_and_by_position() {
+        let mesh = cube_mesh();
+        // Faces of a cube meet at exactly 90 degrees.
+        for (crease, smoothed) in [(0.0, false), (89.9, false), (90.0, true), (180.0, true)] {
+            let w = prepare_with(&DMat4::IDENTITY, crease, &mesh, true);
+            for (k, n) in w.corner_normals.iter().enumerate() {
+                let p = w.corner_positions[k];
+                if smoothed {
+                    // The normalised sum of the three faces at the corner.
+                    assert!(
+                        (*n - p.normalize()).length() < 1e-6,
+                        "crease {crease}: {n} at {p}"
+                    );
+                } else {
+                    assert!(
+                        n.abs().max_element() > 0.999_999,
+                        "crease {crease}: {n} is a face normal"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn coplanar_faces_smooth_at_crease_zero_and_zero_sums_fall_back() {
+        // Two coplanar triangles of different areas share an edge: at crease
+        // 0 their normals (unnormalised) are summed: still +Z.
+        let text = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 3 3 0\nf 1 2 3\nf 2 4 3\n";
+        let mesh = Mesh::parse(
+            text,
+            std::path::Path::new("m.obj"),
+            &Material::MODEL_DEFAULT,
+            &mut |_| Err(String::new()),
+        )
+        .unwrap();
+        let w = prepare_with(&DMat4::IDENTITY, 0.0, &mesh, true);
+        assert!(w
+            .corner_normals
+            .iter()
+            .all(|n| (*n - Vec3::Z).length() < 1e-7));
+        // A file normal of zero length is replaced by the face normal.
+        let text = "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 0\nf 1//1 2//1 3//1\n";
+        let mesh = Mesh::parse(
+            text,
+            std::path::Path::new("m.obj"),
+            &Material::MODEL_DEFAULT,
+            &mut |_| Err(String::new()),
+        )
+        .unwrap();
+        let w = prepare_with(&DMat4::IDENTITY, 30.0, &mesh, true);
+        assert!(w.corner_normals.iter().all(|n| *n == Vec3::Z));
+    }
+
+    #[test]
+    fn closed_outward_is_detected_and_a_flipped_cube_is_not_outward() {
+        let mesh = cube_mesh();
+        assert!(prepare_with(&DMat4::IDENTITY, 30.0, &mesh, false).closed_outward);
+        let mirrored = DMat4::from_scale(DVec3::new(-1.0, 1.0, 1.0));
+        assert!(!prepare_with(&mirrored, 30.0, &mesh, false).closed_outward);
+        let open = Mesh::parse(
+            "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",
+            std::path::Path::new("m.obj"),
+            &Material::MODEL_DEFAULT,
+            &mut |_| Err(String::new()),
+        )
+        .unwrap();
+        assert!(!prepare_with(&DMat4::IDENTITY, 30.0, &open, false).closed_outward);
     }
 
     #[test]

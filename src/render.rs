@@ -489,10 +489,6 @@ fn build_setups(
         attrs: Vec::with_capacity(triangles * n_attrs),
         draws: Vec::with_capacity(triangles),
     };
-    let mut polygon = Vec::with_capacity(9);
-    let mut clip: Vec<DVec4> = Vec::new();
-    let mut outcode: Vec<u8> = Vec::new();
-    let mut screen: Vec<ScreenVertex> = Vec::new();
     let mut slot_base = 0u32;
     for (m, model) in ctx.world.models.iter().enumerate() {
         let cull_back = match scene.cull {
@@ -502,38 +498,120 @@ fn build_setups(
                 options.auto_cull && auto_cull_is_safe(model, clip_from_world, volume.near)
             }
         };
-        let model_index = u32::try_from(m).unwrap_or(u32::MAX);
         // Step 1: every vertex once: clip space, which planes it is
         // outside, and (inside all of them) its snapped screen position.
-        clip.clear();
-        outcode.clear();
-        screen.clear();
-        for p in &model.positions {
-            let c = *clip_from_world * p.as_dvec3().extend(1.0);
-            let code = volume
-                .distances(c)
-                .iter()
-                .enumerate()
-                .fold(0u8, |acc, (k, &d)| acc | (u8::from(d < 0.0) << k));
-            clip.push(c);
-            outcode.push(code);
-            screen.push(if code == 0 {
-                project(c, &volume)
-            } else {
-                ScreenVertex {
-                    x: SubPx(0),
-                    y: SubPx(0),
-                    inv_w: 0.0,
-                }
-            });
+        let verts: Vec<TransformedVertex> = model
+            .positions
+            .par_iter()
+            .with_min_len(4096)
+            .map(|p| {
+                let clip = *clip_from_world * p.as_dvec3().extend(1.0);
+                let code = volume
+                    .distances(clip)
+                    .iter()
+                    .enumerate()
+                    .fold(0u8, |acc, (k, &d)| acc | (u8::from(d < 0.0) << k));
+                let screen = if code == 0 {
+                    project(clip, &volume)
+                } else {
+                    ScreenVertex {
+                        x: SubPx(0),
+                        y: SubPx(0),
+                        inv_w: 0.0,
+                    }
+                };
+                TransformedVertex { clip, code, screen }
+            })
+            .collect();
+        // Step 2: the triangles in chunks (in parallel), each chunk's
+        // setups in draw order; the chunks are joined in order.
+        let job = ChunkJob {
+            ctx,
+            grid,
+            volume: &volume,
+            model,
+            model_index: u32::try_from(m).unwrap_or(u32::MAX),
+            slot_base,
+            cull_back,
+            n_attrs,
+            verts: &verts,
+        };
+        let chunk = 2048usize;
+        let parts: Vec<(Frameset, Stats)> = (0..model.triangles.len().div_ceil(chunk))
+            .into_par_iter()
+            .map(|k| job.run(k * chunk..((k + 1) * chunk).min(model.triangles.len())))
+            .collect();
+        for (part, st) in parts {
+            let draw_offset = u32::try_from(set.draws.len()).unwrap_or(u32::MAX);
+            let attr_offset = u32::try_from(set.attrs.len()).unwrap_or(u32::MAX);
+            set.setups.extend(part.setups.into_iter().map(|mut s| {
+                s.draw += draw_offset;
+                s.attr_first += attr_offset;
+                s
+            }));
+            set.draws.extend(part.draws);
+            set.attrs.extend(part.attrs);
+            stats.triangles_in += st.triangles_in;
+            stats.culled += st.culled;
+            stats.clipped += st.clipped;
+            stats.rejected += st.rejected;
+            stats.drawn += st.drawn;
         }
-        // Step 2: every triangle: reject, set up directly, or clip.
-        for (t, tri) in model.triangles.iter().enumerate() {
+        slot_base = slot_base.saturating_add(u32::try_from(model.faces.len()).unwrap_or(u32::MAX));
+    }
+    set
+}
+
+/// A world vertex transformed for one frame.
+#[derive(Debug, Clone, Copy)]
+struct TransformedVertex {
+    clip: DVec4,
+    /// Bit k set: outside plane k of [`ClipVolume::distances`].
+    code: u8,
+    /// Snapped screen position (when `code == 0`).
+    screen: ScreenVertex,
+}
+
+/// What setting up a run of one model's triangles needs.
+struct ChunkJob<'a> {
+    ctx: &'a ShadeContext<'a>,
+    grid: &'a Grid,
+    volume: &'a ClipVolume,
+    model: &'a WorldModel,
+    model_index: u32,
+    slot_base: u32,
+    cull_back: bool,
+    n_attrs: usize,
+    verts: &'a [TransformedVertex],
+}
+
+impl ChunkJob<'_> {
+    /// Sets up triangles `range` of the model: reject, set up directly, or
+    /// clip. Setup indices are local to the returned set.
+    fn run(&self, range: std::ops::Range<usize>) -> (Frameset, Stats) {
+        let (ctx, grid, volume, model) = (self.ctx, self.grid, self.volume, self.model);
+        let (n_attrs, cull_back, model_index, slot_base) = (
+            self.n_attrs,
+            self.cull_back,
+            self.model_index,
+            self.slot_base,
+        );
+        let mut counts = Stats::default();
+        let stats = &mut counts;
+        let mut set = Frameset {
+            setups: Vec::with_capacity(range.len()),
+            attrs: Vec::with_capacity(range.len() * n_attrs),
+            draws: Vec::with_capacity(range.len()),
+        };
+        let mut polygon = Vec::with_capacity(9);
+        let first = range.start;
+        for (t, tri) in model.triangles[range].iter().enumerate() {
+            let t = t + first;
             stats.triangles_in += 1;
             let vi = tri
                 .corners
                 .map(|c| model.corner_vertex[c as usize] as usize);
-            let codes = vi.map(|i| outcode[i]);
+            let codes = vi.map(|i| self.verts[i].code);
             let draw = Draw {
                 model: model_index,
                 face: tri.face,
@@ -545,7 +623,7 @@ fn build_setups(
                 continue;
             }
             if codes[0] | codes[1] | codes[2] == 0 {
-                let sv = vi.map(|i| screen[i]);
+                let sv = vi.map(|i| self.verts[i].screen);
                 let attrs = if n_attrs == 0 {
                     [[0.0; ATTRS]; 3]
                 } else {
@@ -562,10 +640,10 @@ fn build_setups(
                 continue;
             }
             let verts = [0, 1, 2].map(|k| ClipVertex {
-                clip: clip[vi[k]],
+                clip: self.verts[vi[k]].clip,
                 attrs: corner_attrs(ctx, model, tri.corners[k] as usize, tri.face),
             });
-            if clip_triangle(&verts, &volume, &mut polygon) == ClipOutcome::Rejected {
+            if clip_triangle(&verts, volume, &mut polygon) == ClipOutcome::Rejected {
                 stats.rejected += 1;
                 continue;
             }
@@ -579,7 +657,7 @@ fn build_setups(
                 [0.0f64; ATTRS],
             ); 9];
             for (o, v) in projected.iter_mut().zip(&polygon) {
-                let sv = project(v.clip, &volume);
+                let sv = project(v.clip, volume);
                 *o = (sv, v.attrs.map(|a| f64::from(a) * sv.inv_w));
             }
             let mut any = false;
@@ -600,9 +678,8 @@ fn build_setups(
                 stats.rejected += 1;
             }
         }
-        slot_base = slot_base.saturating_add(u32::try_from(model.faces.len()).unwrap_or(u32::MAX));
+        (set, counts)
     }
-    set
 }
 
 /// Sets up one screen triangle and appends it (unless it covers no sample

@@ -28,9 +28,18 @@ impl Plane {
     /// given in any vertex order gives the same bits. A degenerate triangle
     /// gives the constant plane `v[0]`.
     pub fn through(x: [f64; 3], y: [f64; 3], v: [f64; 3]) -> Plane {
-        let mut order = [0usize, 1, 2];
-        order.sort_by(|&i, &j| x[i].total_cmp(&x[j]).then(y[i].total_cmp(&y[j])));
-        let [i0, i1, i2] = order;
+        // A three-element sorting network by (x, y).
+        let less = |i: usize, j: usize| x[i].total_cmp(&x[j]).then(y[i].total_cmp(&y[j])).is_lt();
+        let (mut i0, mut i1, mut i2) = (0usize, 1usize, 2usize);
+        if less(i1, i0) {
+            std::mem::swap(&mut i0, &mut i1);
+        }
+        if less(i2, i1) {
+            std::mem::swap(&mut i1, &mut i2);
+        }
+        if less(i1, i0) {
+            std::mem::swap(&mut i0, &mut i1);
+        }
         let (dx1, dy1, dv1) = (x[i1] - x[i0], y[i1] - y[i0], v[i1] - v[i0]);
         let (dx2, dy2, dv2) = (x[i2] - x[i0], y[i2] - y[i0], v[i2] - v[i0]);
         let det = dx1 * dy2 - dx2 * dy1;
