@@ -149,6 +149,24 @@ pub enum Command {
         #[arg(long)]
         stats: bool,
     },
+    /// Time frames of a scene: min / median / max over N frames after a
+    /// warm-up, with the frame's counters.
+    Bench {
+        /// A scene file (.toml) or a Wavefront model (.obj).
+        input: PathBuf,
+        /// Settings that override the scene.
+        #[command(flatten)]
+        overrides: Overrides,
+        /// Frames to time (after 2 warm-up frames).
+        #[arg(long, default_value_t = 20, value_parser = clap::value_parser!(u32).range(1..=100_000))]
+        frames: u32,
+        /// Worker threads (default: all cores).
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+        /// Print one JSON object instead of text.
+        #[arg(long)]
+        json: bool,
+    },
     /// Write the bundled models (the generated ones) into a folder.
     Gen {
         /// Folder to write into.
@@ -203,6 +221,27 @@ where
             loaded.scene.validate()?;
             let output = output.unwrap_or_else(|| default_output(&input));
             render_to(&loaded, &output, threads, stats)?;
+            Ok(())
+        }
+        Some(Command::Bench {
+            input,
+            overrides,
+            frames,
+            threads,
+            json,
+        }) => {
+            let mut loaded = Loaded::from_path(&input)?;
+            overrides.apply(&mut loaded.scene);
+            loaded.scene.validate()?;
+            for w in &loaded.warnings {
+                eprintln!("scanline: warning: {w}");
+            }
+            let report = bench(&loaded, frames, threads);
+            if json {
+                println!("{}", report.json());
+            } else {
+                println!("{report}");
+            }
             Ok(())
         }
         Some(Command::Gen { dir }) => {
@@ -284,4 +323,139 @@ fn render_to(
         );
     }
     Ok(())
+}
+
+/// Frame times and counters of `scanline bench`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BenchReport {
+    /// The scene's name.
+    pub name: String,
+    /// Width, height, samples, shading.
+    pub setting: (u32, u32, u32, Shading),
+    /// Worker threads used.
+    pub threads: usize,
+    /// Frame times in milliseconds, sorted.
+    pub times_ms: Vec<f64>,
+    /// Counters of the last frame.
+    pub stats: crate::render::Stats,
+}
+
+impl BenchReport {
+    fn pick(&self, q: f64) -> f64 {
+        let n = self.times_ms.len();
+        #[allow(
+            clippy::cast_possible_truncation,
+            clippy::cast_sign_loss,
+            clippy::cast_precision_loss
+        )]
+        let i = ((n.saturating_sub(1)) as f64 * q).round() as usize;
+        self.times_ms.get(i).copied().unwrap_or(f64::NAN)
+    }
+
+    /// One JSON object.
+    pub fn json(&self) -> String {
+        let s = &self.stats;
+        format!(
+            "{{\"scene\":{:?},\"width\":{},\"height\":{},\"samples\":{},\"shading\":\"{}\",\"threads\":{},\"frames\":{},\"min_ms\":{:.4},\"median_ms\":{:.4},\"max_ms\":{:.4},\"triangles_in\":{},\"culled\":{},\"clipped\":{},\"rejected\":{},\"drawn\":{},\"samples_tested\":{},\"samples_written\":{},\"samples_shaded\":{},\"overdraw\":{:.4}}}",
+            self.name,
+            self.setting.0,
+            self.setting.1,
+            self.setting.2,
+            self.setting.3.name(),
+            self.threads,
+            self.times_ms.len(),
+            self.pick(0.0),
+            self.pick(0.5),
+            self.pick(1.0),
+            s.triangles_in,
+            s.culled,
+            s.clipped,
+            s.rejected,
+            s.drawn,
+            s.samples_tested,
+            s.samples_written,
+            s.samples_shaded,
+            self.overdraw()
+        )
+    }
+
+    /// Overdraw: depth tests per sample of the frame.
+    pub fn overdraw(&self) -> f64 {
+        let (w, h, s, _) = self.setting;
+        #[allow(clippy::cast_precision_loss)]
+        let samples = (u64::from(w) * u64::from(h) * u64::from(s * s)) as f64;
+        #[allow(clippy::cast_precision_loss)]
+        let tested = self.stats.samples_tested as f64;
+        tested / samples
+    }
+}
+
+impl std::fmt::Display for BenchReport {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let (w, h, s, shading) = self.setting;
+        let st = &self.stats;
+        writeln!(
+            f,
+            "{} at {w}x{h}, {} shading, {s}x{s} samples, {} threads, {} frames",
+            self.name,
+            shading.name(),
+            self.threads,
+            self.times_ms.len()
+        )?;
+        writeln!(
+            f,
+            "frame time: min {:.2} ms, median {:.2} ms, max {:.2} ms",
+            self.pick(0.0),
+            self.pick(0.5),
+            self.pick(1.0)
+        )?;
+        writeln!(
+            f,
+            "triangles: in {}, culled {}, clipped {}, rejected {}, drawn {}",
+            st.triangles_in, st.culled, st.clipped, st.rejected, st.drawn
+        )?;
+        write!(
+            f,
+            "samples: tested {}, written {}, shaded {}; depth tests per frame sample {:.3}",
+            st.samples_tested,
+            st.samples_written,
+            st.samples_shaded,
+            self.overdraw()
+        )
+    }
+}
+
+/// Renders `frames` frames (after two warm-up frames) and reports.
+pub fn bench(loaded: &Loaded, frames: u32, threads: usize) -> BenchReport {
+    let world = crate::render::World::new(
+        loaded,
+        crate::render::World::needs_vertex_normals(loaded.scene.shading),
+    );
+    let mut renderer = crate::render::Renderer::new(threads);
+    let options = Options::default();
+    for _ in 0..2 {
+        std::hint::black_box(renderer.render(&loaded.scene, &world, &options));
+    }
+    let mut times_ms = Vec::with_capacity(frames as usize);
+    let mut stats = crate::render::Stats::default();
+    for _ in 0..frames {
+        let start = Instant::now();
+        let (frame, st) = renderer.render(&loaded.scene, &world, &options);
+        times_ms.push(start.elapsed().as_secs_f64() * 1e3);
+        std::hint::black_box(frame);
+        stats = st;
+    }
+    times_ms.sort_by(f64::total_cmp);
+    let s = &loaded.scene;
+    BenchReport {
+        name: s.source.display().to_string(),
+        setting: (s.width, s.height, s.samples, s.shading),
+        threads: if threads == 0 {
+            rayon::current_num_threads()
+        } else {
+            threads
+        },
+        times_ms,
+        stats,
+    }
 }
