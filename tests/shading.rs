@@ -263,3 +263,51 @@ fn power_of_two_samples_of_a_uniform_image_change_nothing() {
         assert_eq!(f, one, "samples = {s}");
     }
 }
+
+#[test]
+fn camera_inside_a_sphere_sees_its_inside_lit_with_the_normal_negated() {
+    let body = "[[light]]\nposition = [0, 0, 0.5]\n[[sphere]]\ncenter = [0, 0, 0]\nradius = 1\n\
+                material = { ka = [0.2, 0.2, 0.2], kd = [0.5, 0.5, 0.5], ks = [0.25, 0.25, 0.25], shininess = 8 }\n";
+    let text = scene("phong", body)
+        .replace("eye = [0, 0, 5]", "eye = [0, 0, 0.5]")
+        .replace("target = [0, 0, 0]", "target = [0, 0, -1]");
+    let dir = SceneDir::new(&[("s.toml", &text)]);
+    let f = render(&dir.load("s.toml"));
+    // Centre ray hits (0,0,-1); N = -(P - c) = +Z towards the eye and light.
+    assert_eq!(f.pixel(80, 60), [byte(0.1 * 0.2 + 0.5 + 0.25); 3]);
+    assert!(
+        f.rgb.chunks(3).all(|p| p != [0, 0, 0]),
+        "every pixel sees the inside"
+    );
+}
+
+#[test]
+fn near_plane_cutting_a_sphere_shows_its_inside() {
+    let body = "[[light]]\nposition = [0, 0, 1.05]\n[[sphere]]\ncenter = [0, 0, 0]\nradius = 1\n\
+                material = { ka = [0.2, 0.2, 0.2], kd = [0.5, 0.5, 0.5], ks = [0, 0, 0], shininess = 8 }\n";
+    let text = scene("flat", body)
+        .replace("eye = [0, 0, 5]", "eye = [0, 0, 1.05]")
+        .replace("fov_y_deg = 40", "fov_y_deg = 40\nnear = 0.5");
+    let dir = SceneDir::new(&[("s.toml", &text)]);
+    let f = render(&dir.load("s.toml"));
+    // The near root (t = 0.05) is cut away: the far root (0,0,-1) shows,
+    // lit from inside: N = +Z, L = +Z, d = 2.05.
+    assert_eq!(f.pixel(80, 60), [byte(0.1 * 0.2 + 0.5); 3]);
+}
+
+#[test]
+fn spheres_and_meshes_depth_test_against_each_other() {
+    // A quad at z = 0 cutting a sphere of radius 1 at the origin: the cap
+    // in front of the quad shows sphere, the rest of the quad shows quad.
+    let quad = "v -3 -3 0\nv 3 -3 0\nv 3 3 0\nv -3 3 0\nf 1 2 3 4\n";
+    let body = "ambient = [1, 1, 1]\nlight = []\n[[model]]\npath = \"q.obj\"\nfit = false\n[model.material]\nka = [0, 1, 0]\n\
+                [[sphere]]\ncenter = [0, 0, 0]\nradius = 1\nmaterial = { ka = [1, 0, 0] }\n";
+    let text = scene("phong", "").replace("ambient = [0.1, 0.1, 0.1]\n", "") + body;
+    let text = text
+        .replacen("ambient = [1, 1, 1]\nlight = []\n", "", 1)
+        .replacen("[camera]", "ambient = [1, 1, 1]\nlight = []\n[camera]", 1);
+    let dir = SceneDir::new(&[("q.obj", quad), ("s.toml", &text)]);
+    let f = render(&dir.load("s.toml"));
+    assert_eq!(f.pixel(80, 60), [255, 0, 0], "the sphere's cap is in front");
+    assert_eq!(f.pixel(5, 5), [0, 255, 0], "the quad elsewhere");
+}
