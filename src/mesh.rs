@@ -119,6 +119,8 @@ impl Mesh {
         // checked once the whole file is read, against these lines.
         let mut index_checks: Vec<(usize, u32, u32)> = Vec::new();
 
+        // A UTF-8 byte-order mark some editors write is not a keyword.
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
         for (i, raw) in text.lines().enumerate() {
             let line_no = i + 1;
             let content = raw.split('#').next().unwrap_or("");
@@ -428,6 +430,7 @@ fn parse_mtl(
     warnings: &mut Vec<Warning>,
 ) -> Result<()> {
     let mut current: Option<String> = None;
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     for (i, raw) in text.lines().enumerate() {
         let line = i + 1;
         let content = raw.split('#').next().unwrap_or("");
@@ -598,6 +601,12 @@ mod tests {
             let got = err(obj);
             assert!(got.contains(want), "{obj:?} gave {got:?}, wanted {want:?}");
         }
+    }
+
+    #[test]
+    fn byte_order_mark_and_crlf_line_ends_are_read() {
+        let m = parse("\u{feff}v 0 0 0\r\nv 1 0 0\r\nv 0 1 0\r\nf 1 2 3\r\n").unwrap();
+        assert_eq!((m.positions.len(), m.polygons.len()), (3, 1));
     }
 
     #[test]

@@ -323,6 +323,7 @@ impl Scene {
     /// Parses scene text. `source` names the file in errors; model paths
     /// are resolved against `base`.
     pub fn parse(text: &str, source: &Path, base: &Path) -> Result<Scene> {
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
         let table: Table = text.parse().map_err(|e: toml::de::Error| Error::Toml {
             path: source.to_path_buf(),
             line: e.span().map_or(1, |s| line_of(text, s.start)),
