@@ -149,6 +149,8 @@ pub enum Command {
         #[arg(long)]
         stats: bool,
     },
+    /// Open a live preview window: orbit, zoom, pan, switch modes (docs/window.md).
+    View(crate::view::ViewArgs),
     /// Write the bundled models (the generated ones) into a folder.
     Gen {
         /// Folder to write into.
@@ -205,6 +207,7 @@ where
             render_to(&loaded, &output, threads, stats)?;
             Ok(())
         }
+        Some(Command::View(args)) => Ok(crate::view::main(&args)?),
         Some(Command::Gen { dir }) => {
             let written = crate::gen::write_all(&dir).map_err(|e| Error::io(&dir, &e))?;
             for p in written {

@@ -18,6 +18,8 @@
 //!   -> render.rs     one frame: setups in draw order, bands in parallel, shaders
 //!   -> frame.rs      Frame: 8-bit RGB, row 0 on top
 //!   -> output.rs     PNG via image
+//!   -> view.rs       the preview's headless core: key map, orbit camera, view state
+//!   -> window.rs     the minifb preview window and its overlay (`window` feature)
 //! gen.rs             the generators of the bundled models/
 //! cli.rs             argument parsing (pure, testable); main.rs prints errors
 //! error.rs           one Error enum whose messages name the file, line, key or flag
@@ -34,6 +36,7 @@
 //! | lighting | [`light`] | Lighting |
 //! | spheres | [`sphere`] | Scene file; Normals |
 //! | frame | [`render`], [`frame`], [`output`] | every section; Exactness of every shortcut |
+//! | preview | [`view`], `window` | Camera and pixels (valid cameras) |
 
 pub mod cli;
 pub mod clip;
@@ -49,6 +52,9 @@ pub mod render;
 pub mod scene;
 pub mod sphere;
 pub mod transform;
+pub mod view;
+#[cfg(feature = "window")]
+pub mod window;
 
 pub use error::{Error, Result};
 pub use frame::Frame;
