@@ -375,7 +375,7 @@ impl Viewer<'_> {
 /// Fails with a clear message when there is no display to open a window on.
 fn check_display() -> Result<()> {
     let set = |name: &str| std::env::var_os(name).is_some_and(|v| !v.is_empty());
-    if set("DISPLAY") || set("WAYLAND_DISPLAY") {
+    if set("DISPLAY") || set("WAYLAND_DISPLAY") || set("WAYLAND_SOCKET") {
         return Ok(());
     }
     Err(Error::Window(
@@ -402,13 +402,27 @@ fn open_window(title: &str, width: u32, height: u32) -> Result<Window> {
     match opened {
         Ok(Ok(window)) => Ok(window),
         Ok(Err(e)) => Err(Error::Window(format!(
-            "cannot open a window ({e}); check that the X11 or Wayland display is running and \
-             that libX11 and libXcursor (X11) or libwayland-client and libxkbcommon (Wayland) are installed"
+            "cannot open a window on {} ({e}); check that the display server is running and \
+             that libX11 and libXcursor (X11) or libwayland-client and libxkbcommon (Wayland) \
+             are installed",
+            displays()
         ))),
         Err(_) => Err(Error::Window(
             "cannot open a window (the window library failed)".into(),
         )),
     }
+}
+
+/// The display variables that are set, for messages: `DISPLAY=:0`.
+fn displays() -> String {
+    let set: Vec<String> = ["WAYLAND_DISPLAY", "WAYLAND_SOCKET", "DISPLAY"]
+        .iter()
+        .filter_map(|name| {
+            let v = std::env::var_os(name)?;
+            (!v.is_empty()).then(|| format!("{name}={}", v.to_string_lossy()))
+        })
+        .collect();
+    set.join(" or ")
 }
 
 fn window_size(window: &Window) -> (u32, u32) {
