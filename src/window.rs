@@ -179,8 +179,12 @@ impl Viewer<'_> {
             if let Some(a) = scripted.copied().and_then(action_for) {
                 effects.push(self.state.apply(a));
             }
+            // Camera keys repeat while held; the toggles act once a press.
+            let first_presses = window.get_keys_pressed(KeyRepeat::No);
             for k in window.get_keys_pressed(KeyRepeat::Yes) {
-                if let Some((key, a)) = key_of(k).and_then(|key| Some((key, action_for(key)?))) {
+                let Some(key) = key_of(k) else { continue };
+                let Some(a) = action_for(key) else { continue };
+                if key.moves_camera() || first_presses.contains(&k) {
                     effects.push(self.state.apply(a));
                     moved |= key.moves_camera();
                 }
