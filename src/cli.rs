@@ -148,6 +148,9 @@ pub enum Command {
         /// Print frame counters after rendering.
         #[arg(long)]
         stats: bool,
+        /// Render with the exact reference renderer (slow; f64, brute force).
+        #[arg(long)]
+        reference: bool,
     },
     /// Write the bundled models (the generated ones) into a folder.
     Gen {
@@ -197,12 +200,17 @@ where
             overrides,
             threads,
             stats,
+            reference,
         }) => {
             let mut loaded = Loaded::from_path(&input)?;
             overrides.apply(&mut loaded.scene);
             loaded.scene.validate()?;
             let output = output.unwrap_or_else(|| default_output(&input));
-            render_to(&loaded, &output, threads, stats)?;
+            if reference {
+                render_reference_to(&loaded, &output)?;
+            } else {
+                render_to(&loaded, &output, threads, stats)?;
+            }
             Ok(())
         }
         Some(Command::Gen { dir }) => {
@@ -283,5 +291,33 @@ fn render_to(
             stats.faces_shaded
         );
     }
+    Ok(())
+}
+
+/// `render --reference`: the exact reference renderer, to PNG.
+fn render_reference_to(loaded: &Loaded, output: &Path) -> Result<(), Error> {
+    for w in &loaded.warnings {
+        eprintln!("scanline: warning: {w}");
+    }
+    let start = Instant::now();
+    let image = crate::reference::render_image(&loaded.scene, &loaded.meshes);
+    let elapsed = start.elapsed();
+    let frame = crate::frame::Frame {
+        width: image.width,
+        height: image.height,
+        rgb: image.rgb,
+    };
+    crate::output::write_png(&frame, output)?;
+    let shown = std::fs::canonicalize(output).unwrap_or_else(|_| output.to_path_buf());
+    let s = &loaded.scene;
+    eprintln!(
+        "wrote {} ({}x{}, {}, {} samples, reference, {:.1} ms)",
+        shown.display(),
+        s.width,
+        s.height,
+        s.shading.name(),
+        s.samples * s.samples,
+        elapsed.as_secs_f64() * 1e3
+    );
     Ok(())
 }

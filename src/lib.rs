@@ -18,6 +18,7 @@
 //!   -> render.rs     one frame: setups in draw order, bands in parallel, shaders
 //!   -> frame.rs      Frame: 8-bit RGB, row 0 on top
 //!   -> output.rs     PNG via image
+//! reference/         the exact oracle: f64, brute force per sample, from SCENE.md alone
 //! gen.rs             the generators of the bundled models/
 //! cli.rs             argument parsing (pure, testable); main.rs prints errors
 //! error.rs           one Error enum whose messages name the file, line, key or flag
@@ -34,6 +35,7 @@
 //! | lighting | [`light`] | Lighting |
 //! | spheres | [`sphere`] | Scene file; Normals |
 //! | frame | [`render`], [`frame`], [`output`] | every section; Exactness of every shortcut |
+//! | reference | [`reference`] | every section, independently of the stages above |
 
 pub mod cli;
 pub mod clip;
@@ -45,6 +47,7 @@ pub mod mesh;
 pub mod output;
 pub mod prepare;
 pub mod raster;
+pub mod reference;
 pub mod render;
 pub mod scene;
 pub mod sphere;
