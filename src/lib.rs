@@ -20,6 +20,7 @@
 //!   -> output.rs     PNG via image
 //!   -> view.rs       the preview's headless core: key map, orbit camera, view state
 //!   -> window.rs     the minifb preview window and its overlay (`window` feature)
+//! reference/         the exact oracle: f64, brute force per sample, from SCENE.md alone
 //! gen.rs             the generators of the bundled models/
 //! cli.rs             argument parsing (pure, testable); main.rs prints errors
 //! error.rs           one Error enum whose messages name the file, line, key or flag
@@ -37,6 +38,7 @@
 //! | spheres | [`sphere`] | Scene file; Normals |
 //! | frame | [`render`], [`frame`], [`output`] | every section; Exactness of every shortcut |
 //! | preview | [`view`], `window` | Camera and pixels (valid cameras) |
+//! | reference | [`reference`] | every section, independently of the stages above |
 
 pub mod cli;
 pub mod clip;
@@ -48,6 +50,7 @@ pub mod mesh;
 pub mod output;
 pub mod prepare;
 pub mod raster;
+pub mod reference;
 pub mod render;
 pub mod scene;
 pub mod sphere;
