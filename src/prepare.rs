@@ -69,6 +69,11 @@ pub struct WorldModel {
     pub closed_outward: bool,
     /// Every world vertex position, by the file's vertex index.
     pub positions: Vec<Vec3>,
+    /// The same in f64, as transformed: projection and snapping start from
+    /// these (rounding them to f32 first would move a snapped vertex by a
+    /// step now and then), and normals and triangulation are computed from
+    /// them.
+    pub positions64: Vec<DVec3>,
     /// The vertex index of every corner (into [`WorldModel::positions`]).
     pub corner_vertex: Vec<u32>,
 }
@@ -88,12 +93,13 @@ pub fn prepare_with(
     vertex_normals: bool,
 ) -> WorldModel {
     // Step 1: world positions.
-    #[allow(clippy::cast_possible_truncation)]
-    let positions: Vec<Vec3> = mesh
+    let positions64: Vec<DVec3> = mesh
         .positions
         .iter()
-        .map(|p| world_from_model.transform_point3(p.as_dvec3()).as_vec3())
+        .map(|p| world_from_model.transform_point3(p.as_dvec3()))
         .collect();
+    #[allow(clippy::cast_possible_truncation)]
+    let positions: Vec<Vec3> = positions64.iter().map(|p| p.as_vec3()).collect();
     let corner_positions: Vec<Vec3> = mesh
         .corners
         .iter()
@@ -102,14 +108,16 @@ pub fn prepare_with(
 
     // Step 2: faces and their triangulations.
     let mut faces = Vec::with_capacity(mesh.polygons.len());
+    let mut normals64 = Vec::with_capacity(mesh.polygons.len());
     let mut triangles = Vec::with_capacity(mesh.corners.len());
     for (f, poly) in mesh.polygons.iter().enumerate() {
         let first = poly.first as usize;
-        let pts: Vec<DVec3> = corner_positions[first..first + poly.count as usize]
+        let pts: Vec<DVec3> = mesh.corners[first..first + poly.count as usize]
             .iter()
-            .map(|p| p.as_dvec3())
+            .map(|c| positions64[c.position as usize])
             .collect();
         let normal = face_normal(&pts);
+        normals64.push(normal);
         let centroid = pts.iter().sum::<DVec3>() / pts.len() as f64;
         #[allow(clippy::cast_possible_truncation)]
         let unit = normal.normalize_or_zero().as_vec3();
@@ -134,7 +142,7 @@ pub fn prepare_with(
     // Step 3: vertex normals, if the shading needs them.
     let corner_normals = if vertex_normals {
         let normal_from_model = transform::normal_from_model(world_from_model);
-        compute_corner_normals(mesh, &faces, &normal_from_model, crease_deg)
+        compute_corner_normals(mesh, &faces, &normals64, &normal_from_model, crease_deg)
     } else {
         Vec::new()
     };
@@ -148,6 +156,7 @@ pub fn prepare_with(
         materials: mesh.materials.clone(),
         closed_outward,
         positions,
+        positions64,
         corner_vertex: mesh.corners.iter().map(|c| c.position).collect(),
     }
 }
@@ -259,6 +268,7 @@ fn weld_key(p: Vec3) -> [u32; 3] {
 fn compute_corner_normals(
     mesh: &Mesh,
     faces: &[WorldFace],
+    normals64: &[DVec3],
     normal_from_model: &DMat3,
     crease_deg: f32,
 ) -> Vec<Vec3> {
@@ -293,7 +303,7 @@ fn compute_corner_normals(
     let mut out = vec![Vec3::ZERO; mesh.corners.len()];
     for (f, poly) in mesh.polygons.iter().enumerate() {
         let face = &faces[f];
-        let own = face.unit_normal.as_dvec3();
+        let own = normals64[f].normalize_or_zero();
         for (k, c) in mesh.corners_of(poly).iter().enumerate() {
             let n = match c.normal {
                 Some(i) => *normal_from_model * mesh.normals[i as usize].as_dvec3(),
@@ -302,10 +312,10 @@ fn compute_corner_normals(
                     if let Some(list) = faces_at.get(&weld_key(mesh.positions[c.position as usize]))
                     {
                         for &g in list {
-                            let other = &faces[g as usize];
-                            let u = other.unit_normal.as_dvec3();
+                            let other = normals64[g as usize];
+                            let u = other.normalize_or_zero();
                             if g as usize == f || (u != DVec3::ZERO && within(own, u)) {
-                                sum += other.normal.as_dvec3();
+                                sum += other;
                             }
                         }
                     }

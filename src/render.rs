@@ -190,9 +190,9 @@ struct Frameset {
 pub fn auto_cull_is_safe(model: &WorldModel, clip_from_world: &DMat4, near: f64) -> bool {
     model.closed_outward
         && model
-            .positions
+            .positions64
             .iter()
-            .all(|p| (*clip_from_world * p.as_dvec3().extend(1.0)).w > near)
+            .all(|p| (*clip_from_world * p.extend(1.0)).w > near)
 }
 
 /// The scene's shading terms that can be non-zero.
@@ -501,11 +501,11 @@ fn build_setups(
         // Step 1: every vertex once: clip space, which planes it is
         // outside, and (inside all of them) its snapped screen position.
         let verts: Vec<TransformedVertex> = model
-            .positions
+            .positions64
             .par_iter()
             .with_min_len(4096)
             .map(|p| {
-                let clip = *clip_from_world * p.as_dvec3().extend(1.0);
+                let clip = *clip_from_world * p.extend(1.0);
                 let code = volume
                     .distances(clip)
                     .iter()

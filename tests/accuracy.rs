@@ -478,7 +478,7 @@ fn exact_depth_ties_go_to_the_earlier_model() {
 /// to 2.2e-3 pixel, a single surface covering). At the small sizes above
 /// it happens not to show.
 #[test]
-#[ignore = "fast-path bug: world positions rounded to f32 before projection move ~0.03% of snapped vertex coordinates by 1/256 px (teapot vertex 2362 at 640x480)"]
+
 fn teapot_at_640x480_with_4x4_samples() {
     let Some(path) = shared("teapot.obj") else {
         return;
