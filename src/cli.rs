@@ -28,7 +28,12 @@ pub enum Failure {
 
 impl From<Error> for Failure {
     fn from(e: Error) -> Self {
-        Failure::Run(e)
+        match e {
+            // A flag's value that the scene rules out (`--pixel` outside the
+            // image, `--light` past the last light) is a usage error too.
+            Error::Flag { .. } => Failure::Usage(format!("error: {e}\n")),
+            e => Failure::Run(e),
+        }
     }
 }
 
@@ -148,6 +153,24 @@ pub enum Command {
         /// Print frame counters after rendering.
         #[arg(long)]
         stats: bool,
+        /// Also write one image per term of the lighting equation into DIR.
+        #[arg(long, value_name = "DIR")]
+        terms: Option<PathBuf>,
+        /// The light the term images show (0-based; default: diffuse and
+        /// specular summed over all lights, f_att, N.L and R.V of light 0).
+        #[arg(long, value_name = "K", requires = "terms")]
+        light: Option<usize>,
+    },
+    /// Explain one pixel: the lighting equation term by term.
+    Explain {
+        /// A scene file (.toml) or a Wavefront model (.obj).
+        input: PathBuf,
+        /// The pixel: column X, row Y (row 0 on top).
+        #[arg(long, value_name = "X,Y", value_parser = crate::explain::parse_pixel)]
+        pixel: (u32, u32),
+        /// Settings that override the scene.
+        #[command(flatten)]
+        overrides: Overrides,
     },
     /// Write the bundled models (the generated ones) into a folder.
     Gen {
@@ -197,12 +220,34 @@ where
             overrides,
             threads,
             stats,
+            terms,
+            light,
         }) => {
             let mut loaded = Loaded::from_path(&input)?;
             overrides.apply(&mut loaded.scene);
             loaded.scene.validate()?;
+            crate::explain::check_light(&loaded.scene, light)?;
             let output = output.unwrap_or_else(|| default_output(&input));
             render_to(&loaded, &output, threads, stats)?;
+            if let Some(dir) = terms {
+                for p in crate::explain::write_term_images(&loaded, &dir, light, &output)? {
+                    eprintln!("wrote {}", p.display());
+                }
+            }
+            Ok(())
+        }
+        Some(Command::Explain {
+            input,
+            pixel: (x, y),
+            overrides,
+        }) => {
+            let mut loaded = Loaded::from_path(&input)?;
+            overrides.apply(&mut loaded.scene);
+            loaded.scene.validate()?;
+            for w in &loaded.warnings {
+                eprintln!("scanline: warning: {w}");
+            }
+            print!("{}", crate::explain::explain_loaded(&loaded, x, y)?);
             Ok(())
         }
         Some(Command::Gen { dir }) => {

@@ -14,6 +14,7 @@
 //!        plane.rs    a*x + b*y + c planes, perspective-correct interpolation
 //!        span.rs     the hot loops: depth test and store, then shading of winners
 //!   -> light.rs      phong(): the SCENE.md equation
+//!   -> explain.rs    the equation term by term: one pixel's trace, term images
 //!   -> sphere.rs     analytic spheres: screen bounds, ray-sphere per sample
 //!   -> render.rs     one frame: setups in draw order, bands in parallel, shaders
 //!   -> frame.rs      Frame: 8-bit RGB, row 0 on top
@@ -32,12 +33,14 @@
 //! | clipping | [`clip`] | Camera and pixels; Coverage and depth |
 //! | rasterizer | [`raster`] | Coverage and depth |
 //! | lighting | [`light`] | Lighting |
+//! | explaining the lighting | [`explain`] | Lighting; Where P and N come from |
 //! | spheres | [`sphere`] | Scene file; Normals |
 //! | frame | [`render`], [`frame`], [`output`] | every section; Exactness of every shortcut |
 
 pub mod cli;
 pub mod clip;
 pub mod error;
+pub mod explain;
 pub mod frame;
 pub mod gen;
 pub mod light;

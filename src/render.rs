@@ -963,6 +963,10 @@ pub struct SampleGeometry {
     pub corners: Option<(u32, [u32; 3])>,
     /// The perspective-correct surface point (equal to `p` but for flat).
     pub surface_point: Vec3,
+    /// For a mesh surface under gouraud shading, the value the renderer's
+    /// gouraud shader gives this sample: the clamped vertex colours
+    /// interpolated through its own screen planes (the same bits).
+    pub gouraud: Option<Vec3>,
 }
 
 /// The [`SampleGeometry`] of every sample of the grid (row-major over the
@@ -999,6 +1003,22 @@ pub fn sample_geometry(scene: &Scene, world: &World) -> Vec<Option<SampleGeometr
         draws: &set.draws,
         ctx: &ctx,
     };
+    // Gouraud: the renderer's own vertex-colour planes, for its exact value
+    // (the setups are the same triangles in the same order in any layout).
+    let gouraud_ctx = ShadeContext {
+        scene,
+        world,
+        terms: Terms::ALL,
+    };
+    let gouraud_set = (scene.shading == Shading::Gouraud && world.vertex_normals).then(|| {
+        build_setups(
+            &gouraud_ctx,
+            &grid,
+            &clip_from_world,
+            &Options::NO_SHORTCUTS,
+            &mut Stats::default(),
+        )
+    });
     let mut band = Band::default();
     band.reset(0, grid.rows, grid.cols, false, true);
     let mut st = BandStats::default();
@@ -1049,6 +1069,7 @@ pub fn sample_geometry(scene: &Scene, world: &World) -> Vec<Option<SampleGeometr
                     material: sp.material,
                     corners: None,
                     surface_point: p.as_vec3(),
+                    gouraud: None,
                 });
             }
             let setup = &set.setups[i];
@@ -1068,6 +1089,17 @@ pub fn sample_geometry(scene: &Scene, world: &World) -> Vec<Option<SampleGeometr
                 n = -n;
             }
             let tri = model.triangles[d.triangle as usize];
+            let gouraud = gouraud_set.as_ref().and_then(|g| {
+                let g_setup = g.setups.get(i)?;
+                let g_surfaces = Surfaces {
+                    setups: &g.setups,
+                    attrs: &g.attrs,
+                    draws: &g.draws,
+                    ctx: &gouraud_ctx,
+                };
+                let k = if g_setup.back { 3 } else { 0 };
+                Some(g_surfaces.attr3(g_setup, k, px, py, g_setup.inv_w.at(px, py)))
+            });
             Some(SampleGeometry {
                 surface: Surface::Face(FaceId {
                     model: d.model,
@@ -1084,6 +1116,7 @@ pub fn sample_geometry(scene: &Scene, world: &World) -> Vec<Option<SampleGeometr
                 material: model.materials[face.material as usize],
                 corners: Some((d.model, tri.corners)),
                 surface_point: point,
+                gouraud,
             })
         })
         .collect()
