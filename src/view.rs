@@ -398,7 +398,7 @@ pub fn wheel_action(notches: f64) -> Action {
 
 /// The key help, as (keys, what they do): the overlay and docs/window.md
 /// show this table.
-pub const HELP: [(&str, &str); 11] = [
+pub const HELP: [(&str, &str); 12] = [
     ("drag, arrows", "turn the model"),
     ("wheel, + -", "zoom"),
     ("shift-drag, WASD", "pan"),
@@ -409,6 +409,7 @@ pub const HELP: [(&str, &str); 11] = [
     ("L", "headlight on/off"),
     ("P", "screenshot PNG"),
     ("H", "overlay on/off"),
+    ("click", "explain the pixel (terminal)"),
     ("Esc, Q", "quit"),
 ];
 

@@ -168,10 +168,16 @@ impl Viewer<'_> {
         let mut last_motion: Option<Instant> = None;
         let mut last_present = Instant::now();
         let mut mouse_prev: Option<(f32, f32)> = None;
+        // A left press that is released without moving is a click: it
+        // explains the pixel under the pointer.
+        let mut press: Option<(f32, f32)> = None;
+        let mut dragged = false;
+        let mut left_prev = false;
         while window.is_open() {
             let now = Instant::now();
             let mut effects = Vec::new();
             let mut moved = false;
+            let mut present = false;
             // Step 1: the scripted key of this frame, then the real ones.
             let scripted = usize::try_from(frame_no)
                 .ok()
@@ -206,6 +212,22 @@ impl Viewer<'_> {
                     moved = true;
                 }
             }
+            if left && !left_prev {
+                press = pos;
+                dragged = false;
+            }
+            if left && left_prev {
+                if let (Some((x, y)), Some((sx, sy))) = (pos, press) {
+                    dragged |= (x - sx).abs() + (y - sy).abs() > 2.0;
+                }
+            }
+            if !left && left_prev && !dragged {
+                if let Some((x, y)) = press {
+                    self.explain_click(x, y, now);
+                    present = true;
+                }
+            }
+            left_prev = left;
             mouse_prev = if left || other { pos } else { None };
             if let Some((_, wheel)) = window.get_scroll_wheel() {
                 // X11 reports +1 a notch away from the user, Wayland the
@@ -230,7 +252,6 @@ impl Viewer<'_> {
             if moved {
                 last_motion = Some(now);
             }
-            let mut present = false;
             let mut screenshot = false;
             let mut quit = false;
             for e in effects {
@@ -299,6 +320,30 @@ impl Viewer<'_> {
             }
         }
         Ok(())
+    }
+
+    /// A click at window point (x, y): prints the lighting trace of that
+    /// pixel (the same as `scanline explain`) and shows its sum.
+    fn explain_click(&mut self, x: f32, y: f32, now: Instant) {
+        if x < 0.0 || y < 0.0 {
+            return;
+        }
+        #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+        let (px, py) = (x as u32, y as u32);
+        let scene = self.frame_scene(Quality::Full);
+        match crate::explain::explain_pixel(&scene, &self.world, px, py) {
+            Ok(trace) => {
+                println!("{trace}");
+                self.message = Some((
+                    format!(
+                        "pixel {px},{py}: I = ({:.3}, {:.3}, {:.3}) -> {:?}",
+                        trace.sum.x, trace.sum.y, trace.sum.z, trace.rgb
+                    ),
+                    now,
+                ));
+            }
+            Err(e) => self.message = Some((format!("{e}"), now)),
+        }
     }
 
     fn frame_scene(&self, quality: Quality) -> Scene {
