@@ -85,8 +85,9 @@ fn lerp(a: &ClipVertex, b: &ClipVertex, t: f64) -> ClipVertex {
 
 /// Clips triangle `tri` to the volume, writing the resulting convex polygon
 /// (in order) to `out`. Where an edge crosses a plane, the new vertex is
-/// computed from the inside end, so two triangles sharing the edge get the
-/// same point.
+/// computed from the end nearer the plane (the inside end on a tie), so two
+/// triangles sharing the edge get the same point, and a far end cannot
+/// swamp it.
 pub fn clip_triangle(
     tri: &[ClipVertex; 3],
     volume: &ClipVolume,
@@ -119,14 +120,21 @@ pub fn clip_triangle(
                 scratch.push(a);
             }
             if (da >= 0.0) != (db >= 0.0) {
-                // From the inside vertex towards the outside one.
+                // From the end nearer the plane (the inside one on a tie)
+                // towards the other: a choice that depends on the edge
+                // alone, and keeps t <= 1/2, so that a far end at 1e30 does
+                // not swamp the cut point by cancellation.
                 let (inside, outside, di, dout) = if da >= 0.0 {
                     (a, b, da, db)
                 } else {
                     (b, a, db, da)
                 };
-                let t = di / (di - dout);
-                scratch.push(lerp(&inside, &outside, t));
+                let cut = if -dout < di {
+                    lerp(&outside, &inside, dout / (dout - di))
+                } else {
+                    lerp(&inside, &outside, di / (di - dout))
+                };
+                scratch.push(cut);
             }
         }
         std::mem::swap(out, &mut scratch);

@@ -9,18 +9,26 @@
 /// Sub-pixel steps per pixel.
 pub const SUBPX: i64 = 256;
 
+/// The largest |coordinate| in pixels a snapped position can have: 2^17,
+/// beyond the guard band (`GUARD_PX + 16384`).
+pub const MAX_ABS_PX: f64 = 131072.0;
+
 /// A coordinate in 1/256 pixel.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub struct SubPx(pub i64);
 
 impl SubPx {
     /// Snaps a pixel coordinate to the nearest 1/256 (ties away from zero).
-    /// Non-finite input (which clipping rules out) snaps to 0.
+    /// Non-finite input (which clipping rules out) snaps to 0, and anything
+    /// beyond [`MAX_ABS_PX`] (which clipping also rules out, up to rounding
+    /// at extreme magnitudes) is clamped to it, so the bit budget above
+    /// holds whatever the input.
     pub fn snap(px: f64) -> SubPx {
         let v = (px * SUBPX as f64).round();
         if v.is_finite() {
+            let limit = MAX_ABS_PX * SUBPX as f64;
             #[allow(clippy::cast_possible_truncation)]
-            SubPx(v.clamp(-(1i64 << 40) as f64, (1i64 << 40) as f64) as i64)
+            SubPx(v.clamp(-limit, limit) as i64)
         } else {
             SubPx(0)
         }
@@ -56,6 +64,13 @@ mod tests {
         assert_eq!(SubPx::snap(0.5 + 0.6 / 256.0), SubPx(129));
         assert_eq!(SubPx::snap(-0.6 / 256.0), SubPx(-1));
         assert_eq!(SubPx::snap(f64::NAN), SubPx(0));
+    }
+
+    #[test]
+    fn snapping_clamps_to_the_bit_budget_so_edge_functions_cannot_overflow() {
+        assert_eq!(SubPx::snap(1e15), SubPx(1 << 25));
+        assert_eq!(SubPx::snap(-1e300), SubPx(-(1 << 25)));
+        assert_eq!(SubPx::snap(MAX_ABS_PX - 1.0), SubPx((1 << 25) - 256));
     }
 
     #[test]

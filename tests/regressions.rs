@@ -1,0 +1,43 @@
+//! Regression tests, each named after the bug it pins (found by the
+//! robustness work: the stress scenes and the fuzzers).
+
+#![allow(clippy::unwrap_used, clippy::expect_used)] // tests may panic
+
+mod common;
+
+use common::*;
+use glam::Vec3;
+
+#[test]
+fn near_clipping_an_edge_to_a_vertex_at_1e30_lost_the_triangle_to_nan_depth() {
+    // A just in front of the eye but before the near plane; B and C 1e30
+    // away at 45 degrees right and up. Cut from the far end, the cut point
+    // cancelled to w = 0 (NaN depth, nothing drawn). The visible part is
+    // x, y >= 0 and 0.5 <= x + y <= 1 in NDC (x + y = 0.5 on the near plane).
+    let tri = [
+        Vec3::new(0.0, 0.0, -0.05),
+        Vec3::new(1e30, 0.0, -1e30),
+        Vec3::new(0.0, 1e30, -1e30),
+    ];
+    let mut s = scene(32, 32);
+    s.camera.far = 1e31;
+    let run = render_checked(&one_model(s, mesh(&obj(&[&tri]))));
+    assert_eq!(run.stats.samples_written, run.stats.samples_tested);
+    let mut checked = 0;
+    for j in 0..32 {
+        for i in 0..32 {
+            let x = (f64::from(i) + 0.5) / 16.0 - 1.0;
+            let y = 1.0 - (f64::from(j) + 0.5) / 16.0;
+            // Skip centres within 1/64 px of a boundary (snapping decides).
+            let margin = 1.0 / 512.0;
+            let lines = [x, y, x + y - 0.5, 1.0 - x - y];
+            if lines.iter().any(|d| d.abs() < margin) {
+                continue;
+            }
+            checked += 1;
+            let want = lines.iter().all(|&d| d > 0.0);
+            assert_eq!(run.covered(32, i, j), want, "({i}, {j})");
+        }
+    }
+    assert!(checked > 900);
+}
