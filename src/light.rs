@@ -30,13 +30,32 @@ pub fn reflect(l: Vec3, n: Vec3) -> Vec3 {
 }
 
 /// `f_att = min(1, 1 / (c0 + c1 d + c2 d^2))`, and 1 where the denominator
-/// is 0.
+/// is 0. In f64, where `d^2` cannot overflow, and a zero coefficient's term
+/// is 0 even for an infinite `d`.
 pub fn attenuation(c: [f32; 3], d: f32) -> f32 {
-    let denom = c[0] + c[1] * d + c[2] * d * d;
+    let d = f64::from(d);
+    let term = |c: f32, x: f64| if c == 0.0 { 0.0 } else { f64::from(c) * x };
+    let denom = term(c[0], 1.0) + term(c[1], d) + term(c[2], d * d);
     if denom > 0.0 {
-        (1.0 / denom).min(1.0)
+        #[allow(clippy::cast_possible_truncation)]
+        let f = (1.0 / denom).min(1.0) as f32;
+        f
     } else {
         1.0
+    }
+}
+
+/// `normalize(v)` in f64: a vector of any finite length (1e-30 or 1e30,
+/// whose squared length f32 cannot hold) gets its direction; zero stays
+/// zero. Returns the unit vector and the length.
+pub fn unit_and_length(v: glam::DVec3) -> (Vec3, f64) {
+    let d = v.length();
+    if d > 0.0 && d.is_finite() {
+        #[allow(clippy::cast_possible_truncation)]
+        let u = (v / d).as_vec3();
+        (u, d)
+    } else {
+        (Vec3::ZERO, d)
     }
 }
 
@@ -86,12 +105,12 @@ pub fn light_terms(
 ) -> LightTerms {
     let (l, d, f_att) = match light.kind {
         LightKind::Point(pos) => {
-            let to_light = pos - p;
-            let d = to_light.length();
-            let l = if d > 0.0 { to_light / d } else { Vec3::ZERO };
+            let (l, d) = unit_and_length(pos.as_dvec3() - p.as_dvec3());
+            #[allow(clippy::cast_possible_truncation)]
+            let d = d as f32;
             (l, d, attenuation(light.attenuation, d))
         }
-        LightKind::Directional(dir) => (-dir.normalize(), f32::INFINITY, 1.0),
+        LightKind::Directional(dir) => (-unit_and_length(dir.as_dvec3()).0, f32::INFINITY, 1.0),
     };
     let n_dot_l = n.dot(l);
     let r = reflect(l, n);
@@ -125,7 +144,7 @@ pub fn phong(
     lights: &[Light],
     terms: Terms,
 ) -> Vec3 {
-    let v = (eye - p).normalize_or_zero();
+    let v = unit_and_length(eye.as_dvec3() - p.as_dvec3()).0;
     let mut i = ambient * m.ka;
     for light in lights {
         let t = light_terms(light, p, n, v, m, terms);

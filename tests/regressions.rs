@@ -7,6 +7,7 @@ mod common;
 
 use common::*;
 use glam::Vec3;
+use scanline::scene::{Light, LightKind, Shading};
 
 #[test]
 fn near_clipping_an_edge_to_a_vertex_at_1e30_lost_the_triangle_to_nan_depth() {
@@ -40,4 +41,43 @@ fn near_clipping_an_edge_to_a_vertex_at_1e30_lost_the_triangle_to_nan_depth() {
         }
     }
     assert!(checked > 900);
+}
+#[test]
+fn a_directional_light_of_length_1e_30_or_1e30_lit_nothing() {
+    // normalize() in f32 squares the length: 1e-60 underflows to 0 and
+    // 1e60 overflows, so either direction lost the light.
+    let m = material(0.6, 0.3, 0.2, 8.0);
+    for len in [1e-30f32, 1e-20, 1e20, 1e30, f32::MAX] {
+        let light = Light {
+            kind: LightKind::Directional(Vec3::new(0.0, 0.0, -len)),
+            intensity: Vec3::ONE,
+            attenuation: [1.0, 0.0, 0.0],
+        };
+        let run = head_on(2.0, m, vec![light], Shading::Flat);
+        assert_eq!(
+            run.frame.pixel(16, 12),
+            [expect_byte(0.12 + 0.3 + 0.2); 3],
+            "length {len:e}"
+        );
+    }
+}
+
+#[test]
+fn a_point_light_or_eye_1e20_away_or_1e_25_close_lit_nothing() {
+    // |light - P|^2 in f32 overflows above 1.8e19 and underflows below
+    // 1e-22: L (and V) became the zero vector, leaving only the ambient.
+    let m = material(0.6, 0.3, 0.2, 8.0);
+    for d in [1e20f32, 1e30, 1e-25, 1e-30] {
+        let run = head_on(
+            d,
+            m,
+            vec![point_light(Vec3::ZERO, [1.0, 0.0, 0.0])],
+            Shading::Flat,
+        );
+        assert_eq!(
+            run.frame.pixel(16, 12),
+            [expect_byte(0.12 + 0.3 + 0.2); 3],
+            "distance {d:e}"
+        );
+    }
 }
