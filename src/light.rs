@@ -118,7 +118,9 @@ pub fn light_terms(
     let scale = f_att * light.intensity;
     let diffuse = scale * m.kd * n_dot_l.max(0.0);
     let specular = if terms.specular && n_dot_l > 0.0 {
-        scale * m.ks * r_dot_v.max(0.0).powf(m.shininess)
+        // R.V <= 1 for unit vectors; rounding can land it a hair above,
+        // and (1 + 1e-7)^n is infinite for a large n (Ks = 0 then gave NaN).
+        scale * m.ks * r_dot_v.clamp(0.0, 1.0).powf(m.shininess)
     } else {
         Vec3::ZERO
     };

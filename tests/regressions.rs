@@ -81,3 +81,46 @@ fn a_point_light_or_eye_1e20_away_or_1e_25_close_lit_nothing() {
         );
     }
 }
+
+#[test]
+fn specular_of_r_dot_v_a_hair_above_1_was_infinite_or_nan() {
+    // With the light and the eye along N, R.V is 1, but as computed in f32
+    // it lands a hair above 1 for about half of all normals, and
+    // (1 + 1e-7)^1e30 is infinite: Ks = 0 gave NaN (a black channel), any
+    // other Ks a saturated one. (R.V)^n is at most 1, so the specular term
+    // at most Ks.
+    let mut seed = 1u64;
+    let mut next = || {
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (seed >> 40) as f32 / 16_777_216.0
+    };
+    for ks in [0.0, 0.25] {
+        let m = material(0.0, 0.3, ks, 1e30);
+        for _ in 0..2000 {
+            let (a, b) = (
+                next() * std::f32::consts::TAU,
+                next() * std::f32::consts::PI,
+            );
+            let n = Vec3::new(a.cos() * b.sin(), a.sin() * b.sin(), b.cos()).normalize();
+            let light = point_light(n * 3.0, [1.0, 0.0, 0.0]);
+            let i = scanline::light::phong(
+                Vec3::ZERO,
+                n,
+                n * 5.0,
+                &m,
+                Vec3::ZERO,
+                &[light],
+                scanline::light::Terms::ALL,
+            );
+            // Diffuse 0.3; specular between 0 (R.V a hair below 1, whose
+            // 1e30th power is 0) and Ks, never more.
+            let (lo, hi) = (0.3 - 1e-5, 0.3 + ks + 1e-5);
+            assert!(
+                i.is_finite() && i.min_element() >= lo && i.max_element() <= hi,
+                "{n}: {i}"
+            );
+        }
+    }
+}
