@@ -310,9 +310,13 @@ fn unknown_scripted_keys_are_an_error_naming_the_flag() {
         ],
     );
     let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(1), "stderr:\n{stderr}");
+    assert_eq!(
+        out.status.code(),
+        Some(2),
+        "a bad flag value is a usage error; stderr:\n{stderr}"
+    );
     assert!(
-        stderr.starts_with("scanline: error: --keys: unknown key `jump`"),
+        stderr.contains("--keys: unknown key `jump`") && stderr.trim_end().lines().count() == 1,
         "{stderr}"
     );
     std::fs::remove_dir_all(&dir).unwrap();

@@ -1,0 +1,127 @@
+//! Regression tests, each named after the bug it pins (found by the
+//! robustness work: the stress scenes and the fuzzers).
+
+#![allow(clippy::unwrap_used, clippy::expect_used)] // tests may panic
+
+#[path = "stress_common/mod.rs"]
+mod common;
+
+use common::*;
+use glam::Vec3;
+use scanline::scene::{Light, LightKind, Shading};
+
+#[test]
+fn near_clipping_an_edge_to_a_vertex_at_1e30_lost_the_triangle_to_nan_depth() {
+    // A just in front of the eye but before the near plane; B and C 1e30
+    // away at 45 degrees right and up. Cut from the far end, the cut point
+    // cancelled to w = 0 (NaN depth, nothing drawn). The visible part is
+    // x, y >= 0 and 0.5 <= x + y <= 1 in NDC (x + y = 0.5 on the near plane).
+    let tri = [
+        Vec3::new(0.0, 0.0, -0.05),
+        Vec3::new(1e30, 0.0, -1e30),
+        Vec3::new(0.0, 1e30, -1e30),
+    ];
+    let mut s = scene(32, 32);
+    s.camera.far = 1e31;
+    let run = render_checked(&one_model(s, mesh(&obj(&[&tri]))));
+    assert_eq!(run.stats.samples_written, run.stats.samples_tested);
+    let mut checked = 0;
+    for j in 0..32 {
+        for i in 0..32 {
+            let x = (f64::from(i) + 0.5) / 16.0 - 1.0;
+            let y = 1.0 - (f64::from(j) + 0.5) / 16.0;
+            // Skip centres within 1/64 px of a boundary (snapping decides).
+            let margin = 1.0 / 512.0;
+            let lines = [x, y, x + y - 0.5, 1.0 - x - y];
+            if lines.iter().any(|d| d.abs() < margin) {
+                continue;
+            }
+            checked += 1;
+            let want = lines.iter().all(|&d| d > 0.0);
+            assert_eq!(run.covered(32, i, j), want, "({i}, {j})");
+        }
+    }
+    assert!(checked > 900);
+}
+#[test]
+fn a_directional_light_of_length_1e_30_or_1e30_lit_nothing() {
+    // normalize() in f32 squares the length: 1e-60 underflows to 0 and
+    // 1e60 overflows, so either direction lost the light.
+    let m = material(0.6, 0.3, 0.2, 8.0);
+    for len in [1e-30f32, 1e-20, 1e20, 1e30, f32::MAX] {
+        let light = Light {
+            kind: LightKind::Directional(Vec3::new(0.0, 0.0, -len)),
+            intensity: Vec3::ONE,
+            attenuation: [1.0, 0.0, 0.0],
+        };
+        let run = head_on(2.0, m, vec![light], Shading::Flat);
+        assert_eq!(
+            run.frame.pixel(16, 12),
+            [expect_byte(0.12 + 0.3 + 0.2); 3],
+            "length {len:e}"
+        );
+    }
+}
+
+#[test]
+fn a_point_light_or_eye_1e20_away_or_1e_25_close_lit_nothing() {
+    // |light - P|^2 in f32 overflows above 1.8e19 and underflows below
+    // 1e-22: L (and V) became the zero vector, leaving only the ambient.
+    let m = material(0.6, 0.3, 0.2, 8.0);
+    for d in [1e20f32, 1e30, 1e-25, 1e-30] {
+        let run = head_on(
+            d,
+            m,
+            vec![point_light(Vec3::ZERO, [1.0, 0.0, 0.0])],
+            Shading::Flat,
+        );
+        assert_eq!(
+            run.frame.pixel(16, 12),
+            [expect_byte(0.12 + 0.3 + 0.2); 3],
+            "distance {d:e}"
+        );
+    }
+}
+
+#[test]
+fn specular_of_r_dot_v_a_hair_above_1_was_infinite_or_nan() {
+    // With the light and the eye along N, R.V is 1, but as computed in f32
+    // it lands a hair above 1 for about half of all normals, and
+    // (1 + 1e-7)^1e30 is infinite: Ks = 0 gave NaN (a black channel), any
+    // other Ks a saturated one. (R.V)^n is at most 1, so the specular term
+    // at most Ks.
+    let mut seed = 1u64;
+    let mut next = || {
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (seed >> 40) as f32 / 16_777_216.0
+    };
+    for ks in [0.0, 0.25] {
+        let m = material(0.0, 0.3, ks, 1e30);
+        for _ in 0..2000 {
+            let (a, b) = (
+                next() * std::f32::consts::TAU,
+                next() * std::f32::consts::PI,
+            );
+            let n = Vec3::new(a.cos() * b.sin(), a.sin() * b.sin(), b.cos()).normalize();
+            let light = point_light(n * 3.0, [1.0, 0.0, 0.0]);
+            let i = scanline::light::phong(
+                Vec3::ZERO,
+                n,
+                n * 5.0,
+                &m,
+                Vec3::ZERO,
+                &[light],
+                scanline::light::Terms::ALL,
+            );
+            // Diffuse 0.3; specular between 0 (R.V a hair below 1, whose
+            // 1e30th power is 0) and Ks, never more.
+            let (lo, hi) = (0.3 - 1e-5, 0.3 + ks + 1e-5);
+            assert!(
+                i.is_finite() && i.min_element() >= lo && i.max_element() <= hi,
+                "{n}: {i}"
+            );
+        }
+    }
+}
