@@ -176,6 +176,29 @@ pub enum Command {
         #[arg(default_value = "models")]
         dir: PathBuf,
     },
+    /// Run time against error: time every setting (mode x samples x
+    /// threads) and measure its error against the reference's ground truth
+    /// (phong, 8 x 8 samples); writes a table (Markdown, CSV) and a plot.
+    Tradeoff {
+        /// A scene file (.toml) or a Wavefront model (.obj).
+        input: PathBuf,
+        /// Folder for tradeoff.md, tradeoff.csv, tradeoff.png and truth.png
+        /// (default: tradeoff-<input stem>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Frames to time per setting (after 2 warm-up frames).
+        #[arg(long, default_value_t = crate::tradeoff::DEFAULT_FRAMES, value_parser = clap::value_parser!(u32).range(1..=100_000))]
+        frames: u32,
+        /// Image width in pixels (overrides the scene).
+        #[arg(long, value_parser = clap::value_parser!(u32).range(1..=i64::from(MAX_SIZE)))]
+        width: Option<u32>,
+        /// Image height in pixels (overrides the scene).
+        #[arg(long, value_parser = clap::value_parser!(u32).range(1..=i64::from(MAX_SIZE)))]
+        height: Option<u32>,
+        /// Samples a pixel side of the ground truth (fewer only for quick tests).
+        #[arg(long, default_value_t = crate::tradeoff::TRUTH_SAMPLES, value_parser = clap::value_parser!(u32).range(1..=i64::from(MAX_SAMPLES)))]
+        truth_samples: u32,
+    },
 }
 
 /// Parses arguments; `Err` carries clap's message (help and version are
@@ -257,6 +280,22 @@ where
             for p in written {
                 eprintln!("wrote {}", p.display());
             }
+            Ok(())
+        }
+        Some(Command::Tradeoff {
+            input,
+            out,
+            frames,
+            width,
+            height,
+            truth_samples,
+        }) => {
+            let config = crate::tradeoff::Config {
+                frames,
+                truth_samples,
+                ..crate::tradeoff::Config::default()
+            };
+            crate::tradeoff::command(&input, out.as_deref(), width, height, &config)?;
             Ok(())
         }
     }

@@ -19,6 +19,7 @@
 //!   -> frame.rs      Frame: 8-bit RGB, row 0 on top
 //!   -> output.rs     PNG via image
 //! reference/         the exact oracle: f64, brute force per sample, from SCENE.md alone
+//! tradeoff.rs        run time against error: every setting timed and measured against the reference
 //! gen.rs             the generators of the bundled models/
 //! cli.rs             argument parsing (pure, testable); main.rs prints errors
 //! error.rs           one Error enum whose messages name the file, line, key or flag
@@ -36,6 +37,7 @@
 //! | spheres | [`sphere`] | Scene file; Normals |
 //! | frame | [`render`], [`frame`], [`output`] | every section; Exactness of every shortcut |
 //! | reference | [`reference`] | every section, independently of the stages above |
+//! | run time against error | [`tradeoff`] | Coverage and depth (samples); Lighting (8-bit values) |
 
 pub mod cli;
 pub mod clip;
@@ -51,6 +53,7 @@ pub mod reference;
 pub mod render;
 pub mod scene;
 pub mod sphere;
+pub mod tradeoff;
 pub mod transform;
 
 pub use error::{Error, Result};
