@@ -320,11 +320,12 @@ fn timing_cost(samples: u32, frames: u32) -> u64 {
     u64::from(frames.max(1) + WARMUP_FRAMES) * u64::from(samples * samples)
 }
 
-/// Cost of a reference image in the units of [`timing_cost`]: the
-/// reference is brute force in f64, a few tens of times slower a sample
-/// than the fast renderer.
+/// Cost of a reference image in the units of [`timing_cost`]. Measured on
+/// the shared bunny and Cornell box at 640x480: the reference (brute force
+/// in f64, but threaded and culled by bounding box) takes 20 to 50 ms a
+/// sample a pixel, the fast renderer 7 to 40 ms a frame-sample.
 fn reference_cost(samples: u32) -> u64 {
-    40 * u64::from(samples * samples)
+    2 * u64::from(samples * samples)
 }
 
 fn progress_bar(total: u64, visible: bool) -> ProgressBar {
@@ -660,7 +661,7 @@ const MODE_COLORS: [RGBColor; 4] = [
 
 /// Where each mode writes its points' labels, in pixels from the point (so
 /// that modes whose points coincide still show every label).
-const LABEL_OFFSETS: [(i32, i32); 4] = [(9, -19), (9, 5), (-27, -19), (-27, 5)];
+const LABEL_OFFSETS: [(i32, i32); 4] = [(8, -26), (8, 12), (-28, -26), (-28, 12)];
 
 /// A log axis range around `values` (positive), padded a little.
 fn log_range(values: impl Iterator<Item = f64>) -> std::ops::Range<f64> {
@@ -701,6 +702,17 @@ fn decade_points(range: &std::ops::Range<f64>, mantissas: &[f64]) -> Vec<f64> {
     out
 }
 
+/// Labelled ticks of a log axis: 1, 2, 5 a decade, or 1, 2, 3, 5, 7 where
+/// that gives fewer than four.
+fn log_ticks(range: &std::ops::Range<f64>) -> Vec<f64> {
+    let ticks = decade_points(range, &[1.0, 2.0, 5.0]);
+    if ticks.len() >= 4 {
+        ticks
+    } else {
+        decade_points(range, &[1.0, 2.0, 3.0, 5.0, 7.0])
+    }
+}
+
 /// A tick label: few digits, no trailing zeros.
 fn tick(v: f64) -> String {
     let s = if v >= 100.0 {
@@ -721,7 +733,9 @@ fn tick(v: f64) -> String {
 
 /// Draws time (x, log) against RMSE against ground truth (y, log), one
 /// colour a mode, a circle for all threads and a triangle for one, each
-/// point labelled with its samples; the Pareto front joined and ringed.
+/// image labelled with its samples; the Pareto front joined and ringed;
+/// the legend in the lower left, where the fewest points fall (the front
+/// runs from the upper left to the lower right).
 pub fn plot(report: &Report, path: &Path) -> Result<()> {
     let fail = |e: &dyn std::fmt::Display| Error::Encode {
         path: path.to_path_buf(),
@@ -755,17 +769,16 @@ pub fn plot(report: &Report, path: &Path) -> Result<()> {
                 .x_label_area_size(56)
                 .y_label_area_size(76);
         }
-        let ticks = [1.0, 2.0, 5.0];
         let grid = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0];
         let x_axis = x_range
             .clone()
             .log_scale()
-            .with_key_points(decade_points(&x_range, &ticks))
+            .with_key_points(log_ticks(&x_range))
             .with_light_points(decade_points(&x_range, &grid));
         let y_axis = y_range
             .clone()
             .log_scale()
-            .with_key_points(decade_points(&y_range, &ticks))
+            .with_key_points(log_ticks(&y_range))
             .with_light_points(decade_points(&y_range, &grid));
         let mut chart = builder
             .build_cartesian_2d(x_axis, y_axis)
@@ -833,13 +846,37 @@ pub fn plot(report: &Report, path: &Path) -> Result<()> {
                 )
                 .map_err(|e| fail(&e))?;
             if text {
+                // One label per image where its thread variants (which share
+                // the error) lie close together, else one per point.
+                let mut labels: Vec<(u32, f64, f64)> = Vec::new();
+                for samples in SAMPLES {
+                    let points: Vec<(f64, f64)> = rows
+                        .iter()
+                        .filter(|r| r.setting.samples == samples)
+                        .map(|r| point(r))
+                        .collect();
+                    let px: Vec<(i32, i32)> =
+                        points.iter().map(|p| chart.backend_coord(p)).collect();
+                    let close = px.iter().all(|a| {
+                        px.iter()
+                            .all(|b| (a.0 - b.0).abs() < 40 && (a.1 - b.1).abs() < 12)
+                    });
+                    if close && !points.is_empty() {
+                        #[allow(clippy::cast_precision_loss)]
+                        let n = points.len() as f64;
+                        let ln_x = points.iter().map(|p| p.0.ln()).sum::<f64>() / n;
+                        labels.push((samples, ln_x.exp(), points[0].1));
+                    } else {
+                        labels.extend(points.iter().map(|p| (samples, p.0, p.1)));
+                    }
+                }
                 chart
-                    .draw_series(rows.iter().map(|r| {
-                        EmptyElement::at(point(r))
+                    .draw_series(labels.iter().map(|&(samples, x, y)| {
+                        EmptyElement::at((x, y))
                             + Text::new(
-                                format!("s{}", r.setting.samples),
+                                format!("s{samples}"),
                                 offset,
-                                ("sans-serif", 13).into_font().color(&color),
+                                ("sans-serif", 14).into_font().color(&color),
                             )
                     }))
                     .map_err(|e| fail(&e))?;
@@ -860,7 +897,7 @@ pub fn plot(report: &Report, path: &Path) -> Result<()> {
                 .legend(move |(x, y)| TriangleMarker::new((x, y), 8, grey.filled()));
             chart
                 .configure_series_labels()
-                .position(SeriesLabelPosition::UpperRight)
+                .position(SeriesLabelPosition::LowerLeft)
                 .background_style(WHITE.mix(0.9))
                 .border_style(BLACK)
                 .label_font(("sans-serif", 15))
@@ -1005,6 +1042,15 @@ mod tests {
         assert_eq!(all.len(), 4 * 3 * 2);
         let ids: std::collections::HashSet<String> = all.iter().map(Setting::id).collect();
         assert_eq!(ids.len(), all.len());
+    }
+
+    #[test]
+    fn log_axes_get_enough_ticks() {
+        assert_eq!(
+            log_ticks(&(0.9..120.0)),
+            [1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0]
+        );
+        assert_eq!(log_ticks(&(24.0..190.0)), [30.0, 50.0, 70.0, 100.0]);
     }
 
     #[test]
