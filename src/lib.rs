@@ -22,6 +22,7 @@
 //!   -> view.rs       the preview's headless core: key map, orbit camera, view state
 //!   -> window.rs     the minifb preview window and its overlay (`window` feature)
 //! reference/         the exact oracle: f64, brute force per sample, from SCENE.md alone
+//! tradeoff.rs        run time against error: every setting timed and measured against the reference
 //! gen.rs             the generators of the bundled models/
 //! cli.rs             argument parsing (pure, testable); main.rs prints errors
 //! error.rs           one Error enum whose messages name the file, line, key or flag
@@ -41,6 +42,7 @@
 //! | frame | [`render`], [`frame`], [`output`] | every section; Exactness of every shortcut |
 //! | preview | [`view`], `window` | Camera and pixels (valid cameras) |
 //! | reference | [`reference`] | every section, independently of the stages above |
+//! | run time against error | [`tradeoff`] | Coverage and depth (samples); Lighting (8-bit values) |
 
 pub mod cli;
 pub mod clip;
@@ -57,6 +59,7 @@ pub mod reference;
 pub mod render;
 pub mod scene;
 pub mod sphere;
+pub mod tradeoff;
 pub mod transform;
 pub mod view;
 #[cfg(feature = "window")]
