@@ -215,6 +215,40 @@ impl Bytes<'_> {
 
 /// Builds a small scene from the bytes and renders it three ways.
 pub fn raster(data: &[u8]) -> String {
+    let loaded = match raster_scene(data) {
+        Ok(l) => l,
+        Err(message) => return message,
+    };
+    if std::env::var_os("FUZZ_DEBUG").is_some() {
+        eprintln!("{loaded:#?}");
+    }
+    // Every shortcut on, every shortcut off, one-row bands: same bytes.
+    let (fast, stats) = render(&loaded, &Options::default());
+    let (slow, _) = render(&loaded, &Options::NO_SHORTCUTS);
+    assert!(fast == slow, "shortcuts changed the image");
+    let banded = Options {
+        threads: 1,
+        band_rows: 1,
+        ..Options::default()
+    };
+    let (rows, _) = render(&loaded, &banded);
+    assert!(fast == rows, "one-row bands changed the image");
+    let s = &loaded.scene;
+    format!(
+        "{:?} {:?} lights {} spheres {} culled {} clipped {} drawn {} written {}",
+        s.shading,
+        s.cull,
+        s.lights.len().min(1),
+        s.spheres.len().min(1),
+        stats.culled.min(1),
+        stats.clipped.min(1),
+        bucket(stats.drawn).min(3),
+        bucket(stats.samples_written).min(6),
+    )
+}
+
+/// The scene the bytes choose, or why they choose none (an invalid camera).
+pub fn raster_scene(data: &[u8]) -> Result<Loaded, String> {
     let mut b = Bytes { data, at: 0 };
     let mut scene = Scene {
         width: 1 + u32::from(b.u8() % 40),
@@ -252,7 +286,7 @@ pub fn raster(data: &[u8]) -> String {
     if let Err(e) = scene.validate() {
         let message = e.to_string();
         assert!(!message.contains('\n'), "multi-line error: {message:?}");
-        return shape(&message);
+        return Err(shape(&message));
     }
     // Lights: none, or up to three of either kind.
     scene.lights = (0..b.u8() % 4)
@@ -338,30 +372,5 @@ pub fn raster(data: &[u8]) -> String {
         meshes: vec![mesh],
         warnings: Vec::new(),
     };
-    if std::env::var_os("FUZZ_DEBUG").is_some() {
-        eprintln!("{loaded:#?}");
-    }
-    // Every shortcut on, every shortcut off, one-row bands: same bytes.
-    let (fast, stats) = render(&loaded, &Options::default());
-    let (slow, _) = render(&loaded, &Options::NO_SHORTCUTS);
-    assert!(fast == slow, "shortcuts changed the image");
-    let banded = Options {
-        threads: 1,
-        band_rows: 1,
-        ..Options::default()
-    };
-    let (rows, _) = render(&loaded, &banded);
-    assert!(fast == rows, "one-row bands changed the image");
-    let s = &loaded.scene;
-    format!(
-        "{:?} {:?} lights {} spheres {} culled {} clipped {} drawn {} written {}",
-        s.shading,
-        s.cull,
-        s.lights.len().min(1),
-        s.spheres.len().min(1),
-        stats.culled.min(1),
-        stats.clipped.min(1),
-        bucket(stats.drawn).min(3),
-        bucket(stats.samples_written).min(6),
-    )
+    Ok(loaded)
 }
