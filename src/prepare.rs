@@ -65,8 +65,9 @@ pub struct WorldModel {
     pub triangles: Vec<WorldTriangle>,
     /// Materials of the faces.
     pub materials: Vec<Material>,
-    /// Closed (every edge used once in each direction, by position) and
-    /// oriented outward (positive signed volume).
+    /// Closed (every edge of the drawn triangles used once in each
+    /// direction, by position) and oriented outward (every connected
+    /// component of clearly positive signed volume).
     pub closed_outward: bool,
     /// Every world vertex position (for bounds and culling decisions).
     pub positions: Vec<Vec3>,
@@ -138,7 +139,7 @@ pub fn prepare_with(
         Vec::new()
     };
 
-    let closed_outward = is_closed_outward(mesh, &corner_positions, &triangles);
+    let closed_outward = is_closed_outward(&corner_positions, &triangles);
     WorldModel {
         corner_positions,
         corner_normals,
@@ -311,26 +312,46 @@ fn compute_corner_normals(
     out
 }
 
-/// Whether every boundary edge (by welded world position) is used exactly
-/// once in each direction, and the signed volume is positive.
-fn is_closed_outward(mesh: &Mesh, corner_positions: &[Vec3], triangles: &[WorldTriangle]) -> bool {
+/// Whether the drawn triangles (by welded world position) form closed
+/// surfaces that are each oriented outward, so that seen from outside every
+/// back face lies behind a front face:
+/// - every directed edge of a triangle that can cover anything (three
+///   distinct positions) is used exactly once, and its reverse exactly
+///   once (the triangles, not the polygons: a polygon that touches itself
+///   is triangulated into triangles that can stick out of it);
+/// - every connected component has a positive signed volume, clearly above
+///   rounding: a total over all components would accept an inside-out
+///   shell beside a larger outward one, and a flat "solid" has its front
+///   and back faces at the same depth, where a back face can win a tie.
+fn is_closed_outward(corner_positions: &[Vec3], triangles: &[WorldTriangle]) -> bool {
     let mut ids: HashMap<[u32; 3], u32> = HashMap::new();
     let mut id_of = |p: Vec3| {
         let n = u32::try_from(ids.len()).unwrap_or(u32::MAX);
         *ids.entry(weld_key(p)).or_insert(n)
     };
     let corner_ids: Vec<u32> = corner_positions.iter().map(|&p| id_of(p)).collect();
-    let mut edges: HashMap<(u32, u32), i32> = HashMap::new();
-    for poly in &mesh.polygons {
-        let n = poly.count as usize;
-        for k in 0..n {
-            let a = corner_ids[poly.first as usize + k];
-            let b = corner_ids[poly.first as usize + (k + 1) % n];
-            if a == b {
-                continue;
-            }
-            *edges.entry((a, b)).or_insert(0) += 1;
+    let mut parent: Vec<u32> = (0..u32::try_from(ids.len()).unwrap_or(u32::MAX)).collect();
+    fn root(parent: &mut [u32], mut x: u32) -> u32 {
+        while parent[x as usize] != x {
+            let up = parent[parent[x as usize] as usize];
+            parent[x as usize] = up;
+            x = up;
         }
+        x
+    }
+    let mut edges: HashMap<(u32, u32), u32> = HashMap::new();
+    let mut drawn: Vec<[u32; 3]> = Vec::with_capacity(triangles.len());
+    for t in triangles {
+        let [a, b, c] = t.corners.map(|i| corner_ids[i as usize]);
+        if a == b || b == c || c == a {
+            continue;
+        }
+        for (u, v) in [(a, b), (b, c), (c, a)] {
+            *edges.entry((u, v)).or_insert(0) += 1;
+            let (ru, rv) = (root(&mut parent, u), root(&mut parent, v));
+            parent[ru as usize] = rv;
+        }
+        drawn.push(t.corners);
     }
     let closed = edges
         .iter()
@@ -338,14 +359,31 @@ fn is_closed_outward(mesh: &Mesh, corner_positions: &[Vec3], triangles: &[WorldT
     if !closed || edges.is_empty() {
         return false;
     }
-    let volume: f64 = triangles
-        .iter()
-        .map(|t| {
-            let [a, b, c] = t.corners.map(|i| corner_positions[i as usize].as_dvec3());
-            a.dot(b.cross(c))
-        })
-        .sum();
-    volume > 0.0
+    // Per component: bounds, then the signed volume about the bounds' low
+    // corner (which keeps it precise far from the origin).
+    let mut bounds: HashMap<u32, (DVec3, DVec3)> = HashMap::new();
+    let component = |parent: &mut [u32], t: &[u32; 3]| root(parent, corner_ids[t[0] as usize]);
+    for t in &drawn {
+        let r = component(&mut parent, t);
+        let b = bounds
+            .entry(r)
+            .or_insert((DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)));
+        for &i in t {
+            let p = corner_positions[i as usize].as_dvec3();
+            *b = (b.0.min(p), b.1.max(p));
+        }
+    }
+    let mut volume: HashMap<u32, f64> = HashMap::new();
+    for t in &drawn {
+        let r = component(&mut parent, t);
+        let o = bounds.get(&r).map_or(DVec3::ZERO, |b| b.0);
+        let [a, b, c] = t.map(|i| corner_positions[i as usize].as_dvec3() - o);
+        *volume.entry(r).or_insert(0.0) += a.dot(b.cross(c));
+    }
+    volume.iter().all(|(r, &v)| {
+        let extent = bounds.get(r).map_or(0.0, |b| (b.1 - b.0).max_element());
+        v.is_finite() && v > 1e-9 * extent * extent * extent
+    })
 }
 
 #[cfg(test)]

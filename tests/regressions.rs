@@ -124,3 +124,52 @@ fn specular_of_r_dot_v_a_hair_above_1_was_infinite_or_nan() {
         }
     }
 }
+
+#[test]
+fn auto_culling_culled_an_inside_out_shell_beside_an_outward_one() {
+    // One model: the unit cube, and beside it a half-size cube with its
+    // faces reversed. Closed, and its total volume is positive, but the
+    // small shell is inside out: seen from outside its back faces show,
+    // and culling them changed 189 bytes.
+    let cube = [
+        [-1.0, -1.0, -1.0],
+        [-1.0, -1.0, 1.0],
+        [-1.0, 1.0, 1.0],
+        [-1.0, 1.0, -1.0],
+        [1.0, -1.0, -1.0],
+        [1.0, 1.0, -1.0],
+        [1.0, 1.0, 1.0],
+        [1.0, -1.0, 1.0],
+    ];
+    let quads = [
+        [1, 2, 3, 4],
+        [5, 6, 7, 8],
+        [1, 5, 8, 2],
+        [4, 3, 7, 6],
+        [1, 4, 6, 5],
+        [2, 8, 7, 3],
+    ];
+    let mut text = String::new();
+    for v in cube {
+        text += &format!("v {} {} {}\n", v[0], v[1], v[2]);
+    }
+    for v in cube {
+        text += &format!("v {} {} {}\n", v[0] * 0.5 + 2.5, v[1] * 0.5, v[2] * 0.5);
+    }
+    for q in quads {
+        text += &format!("f {} {} {} {}\n", q[0], q[1], q[2], q[3]);
+    }
+    for q in quads {
+        text += &format!("f {} {} {} {}\n", q[3] + 8, q[2] + 8, q[1] + 8, q[0] + 8);
+    }
+    let mut s = scene(64, 48);
+    s.camera.eye = Vec3::new(1.0, 2.0, 8.0);
+    s.camera.target = Vec3::new(1.0, 0.0, 0.0);
+    s.camera.fov_y_deg = 45.0;
+    s.lights = vec![point_light(Vec3::new(3.0, 4.0, 9.0), [1.0, 0.0, 0.0])];
+    let none = render_checked(&one_model(s.clone(), mesh(&text)));
+    s.cull = scanline::scene::Cull::Auto;
+    let auto = render_checked(&one_model(s, mesh(&text)));
+    assert!(auto.frame == none.frame, "auto culling changed the image");
+    assert_eq!(auto.fast_stats.culled, 0);
+}
