@@ -253,10 +253,12 @@ fn auto_culling_never_changes_the_image() {
                 },
             );
             assert_eq!(auto, none, "{model} from {eye}");
-            if eye.starts_with("[2.2") {
+            // Auto culls what it can prove safe: closed, outward and
+            // star-shaped meshes (the cube and the sphere) seen from outside.
+            if eye.starts_with("[2.2") && (model == "cube.obj" || model == "icosphere.obj") {
                 assert!(
                     auto_stats.culled > 0,
-                    "{model}: a closed mesh seen from outside is culled"
+                    "{model}: a closed star-shaped mesh seen from outside is culled"
                 );
             }
         }
@@ -367,4 +369,25 @@ fn samples_average_clamped_intensities_and_half_covered_pixels_get_half() {
         ([0; 3], [255; 3]),
         "s = 1"
     );
+}
+
+#[test]
+fn auto_culling_is_off_for_a_closed_mesh_that_passes_through_itself() {
+    // Regression (found by the property tests): the torus with one vertex
+    // pulled towards the centre (w = 83) is still closed and outward, but its
+    // spikes cross the tube, so back faces show from outside.
+    let torus = std::fs::read_to_string(common::models().join("torus.obj")).unwrap();
+    let mut lines: Vec<String> = torus.lines().map(str::to_string).collect();
+    let k = lines.iter().position(|l| l.starts_with("v ")).unwrap() + 500;
+    lines[k].push_str(" 83");
+    let dented = lines.join("\n");
+    for (w, h) in [(32, 24), (120, 90)] {
+        let scene = format!("width = {w}\nheight = {h}\n[[model]]\npath = \"m.obj\"\n");
+        let dir = SceneDir::new(&[("m.obj", &dented), ("s.toml", &scene)]);
+        let loaded = dir.load("s.toml");
+        let (auto, stats, _) = render_full(&loaded, &Options::default());
+        let (none, _, _) = render_full(&loaded, &Options::NO_SHORTCUTS);
+        assert_eq!(stats.culled, 0);
+        assert_eq!(auto, none);
+    }
 }
