@@ -25,6 +25,15 @@ fn config(cases: u32) -> ProptestConfig {
         // Shrinking a panic of a loader takes long; the case printed is
         // enough to make a regression test of.
         max_shrink_iters: 2000,
+        // A fixed seed, so that CI is repeatable; set PROPTEST_RNG_SEED (or
+        // change this) to explore other inputs.
+        rng_seed: match std::env::var("PROPTEST_RNG_SEED")
+            .ok()
+            .and_then(|s| s.parse().ok())
+        {
+            Some(seed) => proptest::test_runner::RngSeed::Fixed(seed),
+            None => proptest::test_runner::RngSeed::Fixed(0x5ca1_1e),
+        },
         ..ProptestConfig::default()
     }
 }
