@@ -32,7 +32,7 @@ fn config(cases: u32) -> ProptestConfig {
             .and_then(|s| s.parse().ok())
         {
             Some(seed) => proptest::test_runner::RngSeed::Fixed(seed),
-            None => proptest::test_runner::RngSeed::Fixed(0x5ca1_1e),
+            None => proptest::test_runner::RngSeed::Fixed(0x005c_a11e),
         },
         ..ProptestConfig::default()
     }
