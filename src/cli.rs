@@ -270,9 +270,7 @@ where
             terms,
             light,
         }) => {
-            let mut loaded = Loaded::from_path(&input)?;
-            overrides.apply(&mut loaded.scene);
-            loaded.scene.validate()?;
+            let loaded = load(&input, &overrides)?;
             crate::explain::check_light(&loaded.scene, light)?;
             let output = output.unwrap_or_else(|| default_output(&input));
             if reference {
@@ -292,12 +290,7 @@ where
             pixel: (x, y),
             overrides,
         }) => {
-            let mut loaded = Loaded::from_path(&input)?;
-            overrides.apply(&mut loaded.scene);
-            loaded.scene.validate()?;
-            for w in &loaded.warnings {
-                eprintln!("scanline: warning: {w}");
-            }
+            let loaded = load(&input, &overrides)?;
             print!("{}", crate::explain::explain_loaded(&loaded, x, y)?);
             Ok(())
         }
@@ -308,12 +301,7 @@ where
             threads,
             json,
         }) => {
-            let mut loaded = Loaded::from_path(&input)?;
-            overrides.apply(&mut loaded.scene);
-            loaded.scene.validate()?;
-            for w in &loaded.warnings {
-                eprintln!("scanline: warning: {w}");
-            }
+            let loaded = load(&input, &overrides)?;
             let report = bench(&loaded, frames, threads);
             if json {
                 println!("{}", report.json());
@@ -366,6 +354,41 @@ pub fn default_model() -> Result<Loaded, Error> {
     })
 }
 
+/// Loads a scene file or model, applies the command line's overrides,
+/// validates the result and prints the loader's warnings.
+fn load(input: &Path, overrides: &Overrides) -> Result<Loaded, Error> {
+    let mut loaded = Loaded::from_path(input)?;
+    overrides.apply(&mut loaded.scene);
+    loaded.scene.validate()?;
+    for w in &loaded.warnings {
+        eprintln!("scanline: warning: {w}");
+    }
+    Ok(loaded)
+}
+
+/// Writes `frame` as PNG and says where, with the setting and the time.
+fn write_and_say(
+    frame: &crate::frame::Frame,
+    output: &Path,
+    loaded: &Loaded,
+    what: &str,
+    elapsed: std::time::Duration,
+) -> Result<(), Error> {
+    crate::output::write_png(frame, output)?;
+    let shown = std::fs::canonicalize(output).unwrap_or_else(|_| output.to_path_buf());
+    let s = &loaded.scene;
+    eprintln!(
+        "wrote {} ({}x{}, {}, {} samples{what}, {:.1} ms)",
+        shown.display(),
+        s.width,
+        s.height,
+        s.shading.name(),
+        s.samples * s.samples,
+        elapsed.as_secs_f64() * 1e3
+    );
+    Ok(())
+}
+
 /// `<input stem>.png` in the current folder.
 pub fn default_output(input: &Path) -> PathBuf {
     let stem = input
@@ -381,28 +404,13 @@ fn render_to(
     threads: usize,
     show_stats: bool,
 ) -> Result<(), Error> {
-    for w in &loaded.warnings {
-        eprintln!("scanline: warning: {w}");
-    }
     let options = Options {
         threads,
         ..Options::default()
     };
     let start = Instant::now();
     let (frame, stats) = render(loaded, &options);
-    let elapsed = start.elapsed();
-    crate::output::write_png(&frame, output)?;
-    let shown = std::fs::canonicalize(output).unwrap_or_else(|_| output.to_path_buf());
-    let s = &loaded.scene;
-    eprintln!(
-        "wrote {} ({}x{}, {}, {} samples, {:.1} ms)",
-        shown.display(),
-        s.width,
-        s.height,
-        s.shading.name(),
-        s.samples * s.samples,
-        elapsed.as_secs_f64() * 1e3
-    );
+    write_and_say(&frame, output, loaded, "", start.elapsed())?;
     if show_stats {
         eprintln!(
             "triangles in {}, culled {}, clipped {}, rejected {}, drawn {}; samples tested {}, written {}, shaded {}; flat faces shaded {}",
@@ -557,28 +565,12 @@ pub fn bench(loaded: &Loaded, frames: u32, threads: usize) -> BenchReport {
 
 /// `render --reference`: the exact reference renderer, to PNG.
 fn render_reference_to(loaded: &Loaded, output: &Path) -> Result<(), Error> {
-    for w in &loaded.warnings {
-        eprintln!("scanline: warning: {w}");
-    }
     let start = Instant::now();
     let image = crate::reference::render_image(&loaded.scene, &loaded.meshes);
-    let elapsed = start.elapsed();
     let frame = crate::frame::Frame {
         width: image.width,
         height: image.height,
         rgb: image.rgb,
     };
-    crate::output::write_png(&frame, output)?;
-    let shown = std::fs::canonicalize(output).unwrap_or_else(|_| output.to_path_buf());
-    let s = &loaded.scene;
-    eprintln!(
-        "wrote {} ({}x{}, {}, {} samples, reference, {:.1} ms)",
-        shown.display(),
-        s.width,
-        s.height,
-        s.shading.name(),
-        s.samples * s.samples,
-        elapsed.as_secs_f64() * 1e3
-    );
-    Ok(())
+    write_and_say(&frame, output, loaded, ", reference", start.elapsed())
 }
