@@ -541,19 +541,23 @@ mod tests {
         assert!((check_cover(&star, &tris) - shoelace).abs() < 1e-12);
     }
 
+    fn parse_obj(text: &str) -> Mesh {
+        Mesh::parse(
+            text,
+            std::path::Path::new("m.obj"),
+            &Material::MODEL_DEFAULT,
+            &mut |_| Err(String::new()),
+        )
+        .unwrap()
+    }
+
     fn cube_mesh() -> Mesh {
         let text = crate::gen::all_models()
             .into_iter()
             .find(|m| m.file_name == "cube.obj")
             .map(|m| m.obj)
             .unwrap();
-        Mesh::parse(
-            &text,
-            std::path::Path::new("cube.obj"),
-            &Material::MODEL_DEFAULT,
-            &mut |_| Err(String::new()),
-        )
-        .unwrap()
+        parse_obj(&text)
     }
 
     #[test]
@@ -585,13 +589,7 @@ mod tests {
         // Two coplanar triangles of different areas share an edge: at crease
         // 0 their normals (unnormalised) are summed: still +Z.
         let text = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 3 3 0\nf 1 2 3\nf 2 4 3\n";
-        let mesh = Mesh::parse(
-            text,
-            std::path::Path::new("m.obj"),
-            &Material::MODEL_DEFAULT,
-            &mut |_| Err(String::new()),
-        )
-        .unwrap();
+        let mesh = parse_obj(text);
         let w = prepare_with(&DMat4::IDENTITY, 0.0, &mesh, true);
         assert!(w
             .corner_normals
@@ -599,13 +597,7 @@ mod tests {
             .all(|n| (*n - Vec3::Z).length() < 1e-7));
         // A file normal of zero length is replaced by the face normal.
         let text = "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 0\nf 1//1 2//1 3//1\n";
-        let mesh = Mesh::parse(
-            text,
-            std::path::Path::new("m.obj"),
-            &Material::MODEL_DEFAULT,
-            &mut |_| Err(String::new()),
-        )
-        .unwrap();
+        let mesh = parse_obj(text);
         let w = prepare_with(&DMat4::IDENTITY, 30.0, &mesh, true);
         assert!(w.corner_normals.iter().all(|n| *n == Vec3::Z));
     }
@@ -616,13 +608,7 @@ mod tests {
         assert!(prepare_with(&DMat4::IDENTITY, 30.0, &mesh, false).closed_outward);
         let mirrored = DMat4::from_scale(DVec3::new(-1.0, 1.0, 1.0));
         assert!(!prepare_with(&mirrored, 30.0, &mesh, false).closed_outward);
-        let open = Mesh::parse(
-            "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",
-            std::path::Path::new("m.obj"),
-            &Material::MODEL_DEFAULT,
-            &mut |_| Err(String::new()),
-        )
-        .unwrap();
+        let open = parse_obj("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
         assert!(!prepare_with(&DMat4::IDENTITY, 30.0, &open, false).closed_outward);
     }
 

@@ -323,7 +323,7 @@ fn render_inner(
     };
     match scene.shading {
         Shading::Flat => {
-            let slots = face_bases(world).last().copied().unwrap_or(0) as usize;
+            let slots = world.models.iter().map(|m| m.faces.len()).sum();
             let shader = FlatShader::new(base, slots, scene.samples);
             if !options.lazy_flat {
                 shader.precompute_all();
@@ -386,18 +386,6 @@ fn render_inner(
         }
     };
     (frame, stats, surfaces)
-}
-
-/// Prefix sums of face counts, for a flat index over all models' faces.
-fn face_bases(world: &World) -> Vec<u32> {
-    let mut out = Vec::with_capacity(world.models.len() + 1);
-    let mut acc = 0u32;
-    out.push(0);
-    for m in &world.models {
-        acc = acc.saturating_add(u32::try_from(m.faces.len()).unwrap_or(u32::MAX));
-        out.push(acc);
-    }
-    out
 }
 
 /// What every shader needs of the scene.

@@ -65,7 +65,40 @@ pub struct BandStats {
     pub shaded: u64,
 }
 
+/// One row of a triangle's samples in a band: where its span starts and
+/// ends (sample columns, and offsets into the band's buffers), the row's
+/// pixel coordinate and the depth plane's value at the start of the row.
+struct RowSpan {
+    c_lo: i64,
+    py: f32,
+    row_depth: f32,
+    base: usize,
+    lo: usize,
+    hi: usize,
+}
+
 impl Band {
+    /// The band's sample rows that `setup` can cover.
+    #[inline(always)]
+    fn rows_of(&self, setup: &Setup) -> std::ops::RangeInclusive<i64> {
+        setup.rows.0.max(self.row0)..=setup.rows.1.min(self.row0 + self.rows - 1)
+    }
+
+    /// Row `r` of `setup` in this band, or `None` where it covers no sample.
+    #[inline(always)]
+    fn row_span(&self, setup: &Setup, grid: &Grid, r: i64) -> Option<RowSpan> {
+        let (c_lo, c_hi) = setup.span(r)?;
+        let py = grid.coord(r);
+        Some(RowSpan {
+            c_lo,
+            py,
+            row_depth: setup.inv_w.row(py),
+            base: usize::try_from((r - self.row0) * self.cols).unwrap_or(0),
+            lo: usize::try_from(c_lo).unwrap_or(0),
+            hi: usize::try_from(c_hi).unwrap_or(0),
+        })
+    }
+
     /// Resizes and clears the band for sample rows `row0..row0 + rows`
     /// (the ids only if `ids`, the colours only if `immediate`).
     pub fn reset(&mut self, row0: i64, rows: i64, cols: i64, immediate: bool, ids: bool) {
@@ -98,19 +131,18 @@ impl Band {
         stats: &mut BandStats,
     ) {
         let setup = &setups[index as usize];
-        let r_lo = setup.rows.0.max(self.row0);
-        let r_hi = setup.rows.1.min(self.row0 + self.rows - 1);
-        for r in r_lo..=r_hi {
-            let Some((c_lo, c_hi)) = setup.span(r) else {
+        for r in self.rows_of(setup) {
+            let Some(RowSpan {
+                c_lo,
+                py,
+                row_depth,
+                base,
+                lo,
+                hi,
+            }) = self.row_span(setup, grid, r)
+            else {
                 continue;
             };
-            let py = grid.coord(r);
-            let row_depth = setup.inv_w.row(py);
-            let base = usize::try_from((r - self.row0) * self.cols).unwrap_or(0);
-            let (lo, hi) = (
-                usize::try_from(c_lo).unwrap_or(0),
-                usize::try_from(c_hi).unwrap_or(0),
-            );
             let depth = &mut self.depth[base + lo..=base + hi];
             let id = &mut self.id[base + lo..=base + hi];
             stats.tested += (hi - lo + 1) as u64;
@@ -161,20 +193,19 @@ impl Band {
         stats: &mut BandStats,
     ) {
         let setup = &setups[index as usize];
-        let r_lo = setup.rows.0.max(self.row0);
-        let r_hi = setup.rows.1.min(self.row0 + self.rows - 1);
         let mut colour: Option<[u8; 3]> = None;
-        for r in r_lo..=r_hi {
-            let Some((c_lo, c_hi)) = setup.span(r) else {
+        for r in self.rows_of(setup) {
+            let Some(RowSpan {
+                c_lo,
+                py,
+                row_depth,
+                base,
+                lo,
+                hi,
+            }) = self.row_span(setup, grid, r)
+            else {
                 continue;
             };
-            let py = grid.coord(r);
-            let row_depth = setup.inv_w.row(py);
-            let base = usize::try_from((r - self.row0) * self.cols).unwrap_or(0);
-            let (lo, hi) = (
-                usize::try_from(c_lo).unwrap_or(0),
-                usize::try_from(c_hi).unwrap_or(0),
-            );
             let depth = &mut self.depth[base + lo..=base + hi];
             let out = &mut rgb[(base + lo) * 3..(base + hi + 1) * 3];
             stats.tested += (hi - lo + 1) as u64;
