@@ -17,6 +17,7 @@ use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use scanline::frame::Frame;
 use scanline::render::{Loaded, Options, Renderer, World};
 use scanline::scene::Shading;
 
@@ -82,13 +83,10 @@ fn modes(c: &mut Criterion) {
                 format!("{}t", rayon::current_num_threads())
             };
             g.bench_function(BenchmarkId::new(format!("{name}@1920x1080"), label), |b| {
+                let mut frame = Frame::new(0, 0);
                 b.iter(|| {
-                    black_box(
-                        r.render(&loaded.scene, &world, &Options::default())
-                            .0
-                            .rgb
-                            .len(),
-                    )
+                    r.render_into(&loaded.scene, &world, &Options::default(), &mut frame);
+                    black_box(frame.rgb.len())
                 })
             });
         }
@@ -130,13 +128,10 @@ fn million(c: &mut Criterion) {
             format!("{}t", rayon::current_num_threads())
         };
         g.bench_function(BenchmarkId::new("1M@1920x1080", label), |b| {
+            let mut frame = Frame::new(0, 0);
             b.iter(|| {
-                black_box(
-                    r.render(&loaded.scene, &world, &Options::default())
-                        .0
-                        .rgb
-                        .len(),
-                )
+                r.render_into(&loaded.scene, &world, &Options::default(), &mut frame);
+                black_box(frame.rgb.len())
             })
         });
     }
@@ -170,13 +165,10 @@ fn fill(c: &mut Criterion) {
             format!("{}t", rayon::current_num_threads())
         };
         g.bench_function(BenchmarkId::new("4quads@3840x2160", label), |b| {
+            let mut frame = Frame::new(0, 0);
             b.iter(|| {
-                black_box(
-                    r.render(&loaded.scene, &world, &Options::default())
-                        .0
-                        .rgb
-                        .len(),
-                )
+                r.render_into(&loaded.scene, &world, &Options::default(), &mut frame);
+                black_box(frame.rgb.len())
             })
         });
     }

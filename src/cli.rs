@@ -536,17 +536,19 @@ pub fn bench(loaded: &Loaded, frames: u32, threads: usize) -> BenchReport {
     );
     let mut renderer = crate::render::Renderer::new(threads);
     let options = Options::default();
+    // The frame's buffer is reused, as a viewer's would be.
+    let mut frame = crate::frame::Frame::new(0, 0);
     for _ in 0..2 {
-        std::hint::black_box(renderer.render(&loaded.scene, &world, &options));
+        renderer.render_into(&loaded.scene, &world, &options, &mut frame);
+        std::hint::black_box(&frame);
     }
     let mut times_ms = Vec::with_capacity(frames as usize);
     let mut stats = crate::render::Stats::default();
     for _ in 0..frames {
         let start = Instant::now();
-        let (frame, st) = renderer.render(&loaded.scene, &world, &options);
+        stats = renderer.render_into(&loaded.scene, &world, &options, &mut frame);
         times_ms.push(start.elapsed().as_secs_f64() * 1e3);
-        std::hint::black_box(frame);
-        stats = st;
+        std::hint::black_box(&frame);
     }
     times_ms.sort_by(f64::total_cmp);
     let s = &loaded.scene;

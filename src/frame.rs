@@ -22,6 +22,14 @@ impl Frame {
         }
     }
 
+    /// Makes the frame `width x height`, keeping its buffer (the pixels are
+    /// left as they are: a render writes every one).
+    pub fn resize(&mut self, width: u32, height: u32) {
+        self.width = width;
+        self.height = height;
+        self.rgb.resize(width as usize * height as usize * 3, 0);
+    }
+
     /// The RGB of pixel (i, j), column i, row j from the top.
     pub fn pixel(&self, i: u32, j: u32) -> [u8; 3] {
         let o = (j as usize * self.width as usize + i as usize) * 3;

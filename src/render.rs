@@ -18,7 +18,7 @@ use crate::mesh::Mesh;
 use crate::prepare::{prepare, FaceId, WorldModel};
 use crate::raster::fixed::SubPx;
 use crate::raster::plane::Plane;
-use crate::raster::span::{Band, BandStats, Shader, NONE};
+use crate::raster::span::{Band, BandStats, Coverage, Shader, NONE};
 use crate::raster::{setup, Grid, ScreenVertex, Setup};
 use crate::scene::{Cull, Material, Scene, Shading};
 use crate::sphere;
@@ -42,6 +42,10 @@ pub struct Options {
     pub auto_cull: bool,
     /// Skip lighting terms that are zero for the whole scene.
     pub skip_terms: bool,
+    /// Draw small triangles by scanning their bounds with 32-bit edge
+    /// functions (else every triangle by exact spans, one division an
+    /// edge a row).
+    pub small_triangles: bool,
 }
 
 impl Default for Options {
@@ -53,6 +57,7 @@ impl Default for Options {
             lazy_flat: true,
             auto_cull: true,
             skip_terms: true,
+            small_triangles: true,
         }
     }
 }
@@ -67,6 +72,7 @@ impl Options {
         lazy_flat: false,
         auto_cull: false,
         skip_terms: false,
+        small_triangles: false,
     };
 }
 
@@ -176,12 +182,74 @@ pub struct Draw {
     pub triangle: u32,
 }
 
-/// Everything the bands share: setups in draw order, their attribute
-/// planes and origins.
-struct Frameset {
+/// One run of consecutive triangles (over all models, in draw order) set
+/// up by one task: its setups (tagged with their face slot), their
+/// attribute planes (`n_attrs` a setup), the triangle each came from, and per band the setups whose rows touch
+/// it. Kept by the [`Renderer`] and refilled each frame.
+#[derive(Debug, Default)]
+struct Chunk {
     setups: Vec<Setup>,
     attrs: Vec<Plane>,
     draws: Vec<Draw>,
+    bins: Vec<Vec<u32>>,
+    stats: Stats,
+}
+
+/// Everything the bands share: the chunks in draw order. A setup's id is
+/// `chunk << local_bits | index in the chunk`, so ids grow in draw order
+/// and the spheres' ids follow every setup's.
+#[derive(Debug, Default)]
+pub struct Frameset {
+    chunks: Vec<Chunk>,
+    used: usize,
+    local_bits: u32,
+    n_attrs: usize,
+}
+
+impl Frameset {
+    /// The chunk and index of setup `id`.
+    #[inline]
+    fn locate(&self, id: u32) -> (&Chunk, usize) {
+        let chunk = &self.chunks[(id >> self.local_bits) as usize];
+        (chunk, (id & ((1 << self.local_bits) - 1)) as usize)
+    }
+
+    /// Setup `id`.
+    #[inline]
+    fn setup(&self, id: u32) -> &Setup {
+        let (c, i) = self.locate(id);
+        &c.setups[i]
+    }
+
+    /// The triangle setup `id` came from.
+    #[inline]
+    fn draw(&self, id: u32) -> Draw {
+        let (c, i) = self.locate(id);
+        c.draws[i]
+    }
+
+    /// The attribute planes of setup `id`.
+    #[inline]
+    fn attrs(&self, id: u32) -> &[Plane] {
+        let (c, i) = self.locate(id);
+        &c.attrs[i * self.n_attrs..(i + 1) * self.n_attrs]
+    }
+
+    /// The first id past every setup's (the spheres' first id).
+    fn end_id(&self) -> usize {
+        self.used << self.local_bits
+    }
+
+    /// Every setup id in draw order.
+    fn ids(&self) -> impl Iterator<Item = u32> + '_ {
+        self.chunks[..self.used]
+            .iter()
+            .enumerate()
+            .flat_map(|(k, c)| {
+                let base = u32::try_from(k).unwrap_or(0) << self.local_bits;
+                (0..c.setups.len()).map(move |i| base | u32::try_from(i).unwrap_or(0))
+            })
+    }
 }
 
 /// Whether back faces of `model` can be culled without changing the image:
@@ -237,10 +305,24 @@ pub fn render_world_surfaces(
     Renderer::new(options.threads).render_surfaces(scene, world, options, want_surfaces)
 }
 
-/// A renderer that keeps its thread pool between frames (a viewer or a
-/// benchmark makes one and renders many frames with it).
+/// A renderer that keeps its thread pool and every buffer between frames
+/// (a viewer or a benchmark makes one and renders many frames with it: after
+/// the first frame of a size, a frame allocates nothing but what
+/// supersampled flat shading or `want_surfaces` ask for).
 pub struct Renderer {
     pool: Option<rayon::ThreadPool>,
+    scratch: Scratch,
+}
+
+/// The buffers a [`Renderer`] reuses.
+#[derive(Default)]
+struct Scratch {
+    verts: Vec<TransformedVertex>,
+    set: Frameset,
+    /// One band buffer per worker thread.
+    bands: Vec<std::sync::Mutex<Band>>,
+    /// Flat colours, per face slot and side.
+    flat: Vec<std::sync::atomic::AtomicU32>,
 }
 
 impl Renderer {
@@ -254,14 +336,29 @@ impl Renderer {
                     .ok()
             })
             .flatten();
-        Renderer { pool }
+        Renderer {
+            pool,
+            scratch: Scratch::default(),
+        }
     }
 
     /// Renders one frame (`options.threads` is ignored: the renderer's
     /// own pool is used).
     pub fn render(&mut self, scene: &Scene, world: &World, options: &Options) -> (Frame, Stats) {
-        let (frame, stats, _) = self.render_surfaces(scene, world, options, false);
+        let mut frame = Frame::new(0, 0);
+        let stats = self.render_into(scene, world, options, &mut frame);
         (frame, stats)
+    }
+
+    /// Renders one frame into `frame`, reusing its buffer.
+    pub fn render_into(
+        &mut self,
+        scene: &Scene,
+        world: &World,
+        options: &Options,
+        frame: &mut Frame,
+    ) -> Stats {
+        self.run(scene, world, options, false, frame).0
     }
 
     /// [`Renderer::render`] with the per-sample winners.
@@ -272,10 +369,25 @@ impl Renderer {
         options: &Options,
         want_surfaces: bool,
     ) -> (Frame, Stats, Vec<Surface>) {
-        let run = || render_inner(scene, world, options, want_surfaces);
+        let mut frame = Frame::new(0, 0);
+        let (stats, surfaces) = self.run(scene, world, options, want_surfaces, &mut frame);
+        (frame, stats, surfaces)
+    }
+
+    fn run(
+        &mut self,
+        scene: &Scene,
+        world: &World,
+        options: &Options,
+        want_surfaces: bool,
+        frame: &mut Frame,
+    ) -> (Stats, Vec<Surface>) {
+        let scratch = &mut self.scratch;
         match &self.pool {
-            Some(pool) => pool.install(run),
-            None => run(),
+            Some(pool) => {
+                pool.install(|| render_inner(scene, world, options, want_surfaces, scratch, frame))
+            }
+            None => render_inner(scene, world, options, want_surfaces, scratch, frame),
         }
     }
 }
@@ -285,7 +397,9 @@ fn render_inner(
     world: &World,
     options: &Options,
     want_surfaces: bool,
-) -> (Frame, Stats, Vec<Surface>) {
+    scratch: &mut Scratch,
+    frame: &mut Frame,
+) -> (Stats, Vec<Surface>) {
     let grid = Grid::new(scene.width, scene.height, scene.samples);
     let clip_from_world = transform::clip_from_world(&scene.camera, scene.width, scene.height);
     let terms = if options.skip_terms {
@@ -299,21 +413,38 @@ fn render_inner(
         terms,
     };
     let mut stats = Stats::default();
-    let set = build_setups(&ctx, &grid, &clip_from_world, options, &mut stats);
-    let mut frame = Frame::new(scene.width, scene.height);
+    let rows_per_band = band_rows(scene, options);
+    let band_sample_rows = i64::from(rows_per_band) * i64::from(scene.samples);
+    let n_bands = scene.height.div_ceil(rows_per_band) as usize;
+    build_setups(
+        &ctx,
+        &grid,
+        &clip_from_world,
+        options,
+        band_sample_rows,
+        n_bands,
+        scratch,
+        &mut stats,
+    );
+    frame.resize(scene.width, scene.height);
     let spheres = sphere::prepare_spheres(scene, &clip_from_world);
-    let base = Surfaces {
-        setups: &set.setups,
-        attrs: &set.attrs,
-        draws: &set.draws,
-        ctx: &ctx,
-    };
-    let bands = Bands {
+    let threads = rayon::current_num_threads().max(1);
+    if scratch.bands.len() < threads {
+        scratch.bands.resize_with(threads, Default::default);
+    }
+    let Scratch {
+        set, bands, flat, ..
+    } = scratch;
+    let set = &*set;
+    let base = Surfaces { set, ctx: &ctx };
+    let pass = Bands {
         grid: &grid,
-        setups: &set.setups,
+        set,
         spheres: &spheres,
         scene,
         options,
+        rows_per_band,
+        buffers: bands,
         ids: want_surfaces.then(|| {
             std::sync::Mutex::new(vec![
                 NONE;
@@ -321,71 +452,76 @@ fn render_inner(
             ])
         }),
     };
+    let end = set.end_id();
     match scene.shading {
         Shading::Flat => {
-            let slots = world.models.iter().map(|m| m.faces.len()).sum();
-            let shader = FlatShader::new(base, slots, scene.samples);
+            let slots: usize = world.models.iter().map(|m| m.faces.len()).sum();
+            flat.resize_with(slots * 2, Default::default);
+            for cell in flat.iter_mut() {
+                *cell.get_mut() = 0;
+            }
+            let shader = FlatShader::new(base, &flat[..slots * 2], scene.samples);
             if !options.lazy_flat {
                 shader.precompute_all();
             }
-            bands.run(
-                &sphere::WithSpheres::new(&shader, &spheres, &ctx, set.setups.len()),
-                &mut frame,
+            pass.run(
+                &sphere::WithSpheres::new(&shader, &spheres, &ctx, end),
+                frame,
                 &mut stats,
             );
             stats.faces_shaded = shader.computed.load(Ordering::Relaxed);
         }
         Shading::Faceted => {
             let shader = PixelShader::<false> { s: base };
-            bands.run(
-                &sphere::WithSpheres::new(&shader, &spheres, &ctx, set.setups.len()),
-                &mut frame,
+            pass.run(
+                &sphere::WithSpheres::new(&shader, &spheres, &ctx, end),
+                frame,
                 &mut stats,
             );
         }
         Shading::Phong => {
             let shader = PixelShader::<true> { s: base };
-            bands.run(
-                &sphere::WithSpheres::new(&shader, &spheres, &ctx, set.setups.len()),
-                &mut frame,
+            pass.run(
+                &sphere::WithSpheres::new(&shader, &spheres, &ctx, end),
+                frame,
                 &mut stats,
             );
         }
         Shading::Gouraud => {
             let shader = GouraudShader { s: base };
-            bands.run(
-                &sphere::WithSpheres::new(&shader, &spheres, &ctx, set.setups.len()),
-                &mut frame,
+            pass.run(
+                &sphere::WithSpheres::new(&shader, &spheres, &ctx, end),
+                frame,
                 &mut stats,
             );
         }
     }
-    let surfaces = match bands.ids {
+    let surfaces = match pass.ids {
         None => Vec::new(),
         Some(ids) => {
             let ids = ids
                 .into_inner()
                 .unwrap_or_else(std::sync::PoisonError::into_inner);
-            let n_setups = set.setups.len();
-            ids.iter()
-                .map(|&id| {
-                    let i = id as usize;
-                    if id == NONE {
-                        Surface::Background
-                    } else if i < n_setups {
-                        let d = set.draws[set.setups[i].draw as usize];
-                        Surface::Face(FaceId {
-                            model: d.model,
-                            face: d.face,
-                        })
-                    } else {
-                        Surface::Sphere(u32::try_from(i - n_setups).unwrap_or(u32::MAX))
-                    }
-                })
-                .collect()
+            ids.iter().map(|&id| surface_of(set, end, id)).collect()
         }
     };
-    (frame, stats, surfaces)
+    (stats, surfaces)
+}
+
+/// What surface id `id` is (`end`: the first sphere id).
+fn surface_of(set: &Frameset, end: usize, id: u32) -> Surface {
+    let i = id as usize;
+    if id == NONE {
+        Surface::Background
+    } else if i < end {
+        let d = set.draw(id);
+        Surface::Face(FaceId {
+            model: d.model,
+            face: d.face,
+        })
+    } else {
+        Surface::Sphere(u32::try_from(i - end).unwrap_or(u32::MAX))
+    }
 }
 
 /// What every shader needs of the scene.
@@ -456,13 +592,33 @@ fn attr_count(shading: Shading) -> usize {
     }
 }
 
+/// Triangles a chunk sets up, at most (it may grow, for more than ~268 M
+/// triangles, so that ids fit 32 bits).
+const CHUNK: usize = 2048;
+
+/// Per model, what its chunks need this frame.
+#[derive(Debug, Clone, Copy)]
+struct ModelFrame {
+    cull_back: bool,
+    slot_base: u32,
+    vert_base: usize,
+    tri_base: usize,
+}
+
+/// Transforms every vertex and sets up every triangle of the frame into
+/// `set` (in parallel chunks, in draw order), binning each setup into the
+/// bands of `band_sample_rows` sample rows its rows touch.
+#[allow(clippy::too_many_arguments)]
 fn build_setups(
     ctx: &ShadeContext<'_>,
     grid: &Grid,
     clip_from_world: &DMat4,
     options: &Options,
+    band_sample_rows: i64,
+    n_bands: usize,
+    scratch: &mut Scratch,
     stats: &mut Stats,
-) -> Frameset {
+) {
     let scene = ctx.scene;
     let volume = ClipVolume {
         near: f64::from(scene.camera.near),
@@ -470,15 +626,10 @@ fn build_setups(
         width: f64::from(scene.width),
         height: f64::from(scene.height),
     };
-    let n_attrs = attr_count(scene.shading);
-    let triangles: usize = ctx.world.models.iter().map(|m| m.triangles.len()).sum();
-    let mut set = Frameset {
-        setups: Vec::with_capacity(triangles),
-        attrs: Vec::with_capacity(triangles * n_attrs),
-        draws: Vec::with_capacity(triangles),
-    };
-    let mut slot_base = 0u32;
-    for (m, model) in ctx.world.models.iter().enumerate() {
+    let models = &ctx.world.models;
+    let mut frames = Vec::with_capacity(models.len());
+    let (mut slot_base, mut vert_base, mut tri_base) = (0u32, 0usize, 0usize);
+    for model in models {
         let cull_back = match scene.cull {
             Cull::None => false,
             Cull::Back => true,
@@ -486,156 +637,229 @@ fn build_setups(
                 options.auto_cull && auto_cull_is_safe(model, clip_from_world, volume.near)
             }
         };
-        // Step 1: every vertex once: clip space, which planes it is
-        // outside, and (inside all of them) its snapped screen position.
-        let verts: Vec<TransformedVertex> = model
-            .positions64
-            .par_iter()
-            .with_min_len(4096)
-            .map(|p| {
-                let clip = *clip_from_world * p.extend(1.0);
-                let code = volume
-                    .distances(clip)
-                    .iter()
-                    .enumerate()
-                    .fold(0u8, |acc, (k, &d)| acc | (u8::from(d < 0.0) << k));
-                let screen = if code == 0 {
-                    project(clip, &volume)
-                } else {
-                    ScreenVertex {
-                        x: SubPx(0),
-                        y: SubPx(0),
-                        inv_w: 0.0,
-                    }
-                };
-                TransformedVertex { clip, code, screen }
-            })
-            .collect();
-        // Step 2: the triangles in chunks (in parallel), each chunk's
-        // setups in draw order; the chunks are joined in order.
-        let job = ChunkJob {
-            ctx,
-            grid,
-            volume: &volume,
-            model,
-            model_index: u32::try_from(m).unwrap_or(u32::MAX),
-            slot_base,
+        frames.push(ModelFrame {
             cull_back,
-            n_attrs,
-            verts: &verts,
-        };
-        let chunk = 2048usize;
-        let parts: Vec<(Frameset, Stats)> = (0..model.triangles.len().div_ceil(chunk))
-            .into_par_iter()
-            .map(|k| job.run(k * chunk..((k + 1) * chunk).min(model.triangles.len())))
-            .collect();
-        for (part, st) in parts {
-            let draw_offset = u32::try_from(set.draws.len()).unwrap_or(u32::MAX);
-            let attr_offset = u32::try_from(set.attrs.len()).unwrap_or(u32::MAX);
-            set.setups.extend(part.setups.into_iter().map(|mut s| {
-                s.draw += draw_offset;
-                s.attr_first += attr_offset;
-                s
-            }));
-            set.draws.extend(part.draws);
-            set.attrs.extend(part.attrs);
-            stats.triangles_in += st.triangles_in;
-            stats.culled += st.culled;
-            stats.clipped += st.clipped;
-            stats.rejected += st.rejected;
-            stats.drawn += st.drawn;
-        }
+            slot_base,
+            vert_base,
+            tri_base,
+        });
         slot_base = slot_base.saturating_add(u32::try_from(model.faces.len()).unwrap_or(u32::MAX));
+        vert_base += model.positions64.len();
+        tri_base += model.triangles.len();
     }
-    set
+    // Step 1: every vertex once: which planes it is outside and (inside
+    // all of them) its snapped screen position.
+    let verts = &mut scratch.verts;
+    verts.resize(vert_base, TransformedVertex::default());
+    for (model, mf) in models.iter().zip(&frames) {
+        verts[mf.vert_base..mf.vert_base + model.positions64.len()]
+            .par_iter_mut()
+            .with_min_len(4096)
+            .zip(model.positions64.par_iter())
+            .for_each(|(out, p)| *out = transform_vertex(clip_from_world, &volume, *p));
+    }
+    // Step 2: the triangles in chunks (in parallel), each chunk's setups
+    // in draw order and binned.
+    let mut chunk = CHUNK;
+    let local_bits = loop {
+        let bits = (chunk * 8).trailing_zeros();
+        let n = tri_base.div_ceil(chunk);
+        if (n as u64) << bits < (1u64 << 31) {
+            break bits;
+        }
+        chunk *= 2;
+    };
+    let n_chunks = tri_base.div_ceil(chunk);
+    let set = &mut scratch.set;
+    set.n_attrs = attr_count(scene.shading);
+    set.local_bits = local_bits;
+    set.used = n_chunks;
+    if set.chunks.len() < n_chunks {
+        set.chunks.resize_with(n_chunks, Chunk::default);
+    }
+    let job = ChunkJob {
+        ctx,
+        grid,
+        volume: &volume,
+        clip_from_world,
+        frames: &frames,
+        verts,
+        n_attrs: set.n_attrs,
+        band_sample_rows,
+        n_bands,
+    };
+    set.chunks[..n_chunks]
+        .par_iter_mut()
+        .enumerate()
+        .for_each(|(k, out)| job.run(k * chunk..((k + 1) * chunk).min(tri_base), out));
+    for c in &set.chunks[..n_chunks] {
+        stats.triangles_in += c.stats.triangles_in;
+        stats.culled += c.stats.culled;
+        stats.clipped += c.stats.clipped;
+        stats.rejected += c.stats.rejected;
+        stats.drawn += c.stats.drawn;
+    }
+}
+
+/// One vertex for one frame: outcode and, inside every plane, its snapped
+/// screen position.
+#[inline]
+fn transform_vertex(
+    clip_from_world: &DMat4,
+    volume: &ClipVolume,
+    p: glam::DVec3,
+) -> TransformedVertex {
+    let clip = *clip_from_world * p.extend(1.0);
+    let code = volume
+        .distances(clip)
+        .iter()
+        .enumerate()
+        .fold(0u8, |acc, (k, &d)| acc | (u8::from(d < 0.0) << k));
+    if code != 0 {
+        return TransformedVertex {
+            code,
+            ..TransformedVertex::default()
+        };
+    }
+    let sv = project(clip, volume);
+    #[allow(clippy::cast_possible_truncation)]
+    TransformedVertex {
+        // Snapped coordinates are below 2^25 (fixed.rs).
+        x: sv.x.0 as i32,
+        y: sv.y.0 as i32,
+        inv_w: sv.inv_w,
+        code,
+    }
 }
 
 /// A world vertex transformed for one frame.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, Default)]
 struct TransformedVertex {
-    clip: DVec4,
+    /// Snapped screen position, 1/256 pixel (when `code == 0`).
+    x: i32,
+    y: i32,
+    /// `1/w` (when `code == 0`).
+    inv_w: f64,
     /// Bit k set: outside plane k of [`ClipVolume::distances`].
     code: u8,
-    /// Snapped screen position (when `code == 0`).
-    screen: ScreenVertex,
 }
 
-/// What setting up a run of one model's triangles needs.
+impl TransformedVertex {
+    fn screen(&self) -> ScreenVertex {
+        ScreenVertex {
+            x: SubPx(i64::from(self.x)),
+            y: SubPx(i64::from(self.y)),
+            inv_w: self.inv_w,
+        }
+    }
+}
+
+/// What setting up a run of triangles needs.
 struct ChunkJob<'a> {
     ctx: &'a ShadeContext<'a>,
     grid: &'a Grid,
     volume: &'a ClipVolume,
-    model: &'a WorldModel,
-    model_index: u32,
-    slot_base: u32,
-    cull_back: bool,
-    n_attrs: usize,
+    clip_from_world: &'a DMat4,
+    frames: &'a [ModelFrame],
     verts: &'a [TransformedVertex],
+    n_attrs: usize,
+    band_sample_rows: i64,
+    n_bands: usize,
 }
 
 impl ChunkJob<'_> {
-    /// Sets up triangles `range` of the model: reject, set up directly, or
-    /// clip. Setup indices are local to the returned set.
-    fn run(&self, range: std::ops::Range<usize>) -> (Frameset, Stats) {
-        let (ctx, grid, volume, model) = (self.ctx, self.grid, self.volume, self.model);
-        let (n_attrs, cull_back, model_index, slot_base) = (
-            self.n_attrs,
-            self.cull_back,
-            self.model_index,
-            self.slot_base,
-        );
-        let mut counts = Stats::default();
-        let stats = &mut counts;
-        let mut set = Frameset {
-            setups: Vec::with_capacity(range.len()),
-            attrs: Vec::with_capacity(range.len() * n_attrs),
-            draws: Vec::with_capacity(range.len()),
-        };
-        let mut polygon = Vec::with_capacity(9);
+    /// Sets up triangles `range` (over all models): reject, set up
+    /// directly, or clip; into `out`, cleared first.
+    fn run(&self, range: std::ops::Range<usize>, out: &mut Chunk) {
+        out.setups.clear();
+        out.attrs.clear();
+        out.draws.clear();
+        out.bins.resize_with(self.n_bands, Vec::new);
+        out.bins.truncate(self.n_bands);
+        for b in &mut out.bins {
+            b.clear();
+        }
+        out.stats = Stats::default();
+        let models = &self.ctx.world.models;
+        // The models this range overlaps.
+        let first_model = self
+            .frames
+            .partition_point(|f| f.tri_base <= range.start)
+            .max(1)
+            - 1;
+        for (m, (model, mf)) in models.iter().zip(self.frames).enumerate().skip(first_model) {
+            let lo = range.start.max(mf.tri_base);
+            let hi = range.end.min(mf.tri_base + model.triangles.len());
+            if mf.tri_base >= range.end {
+                break;
+            }
+            if lo < hi {
+                self.run_model(
+                    u32::try_from(m).unwrap_or(u32::MAX),
+                    model,
+                    mf,
+                    lo - mf.tri_base..hi - mf.tri_base,
+                    out,
+                );
+            }
+        }
+    }
+
+    fn run_model(
+        &self,
+        model_index: u32,
+        model: &WorldModel,
+        mf: &ModelFrame,
+        range: std::ops::Range<usize>,
+        out: &mut Chunk,
+    ) {
+        let (ctx, volume, n_attrs) = (self.ctx, self.volume, self.n_attrs);
+        let verts = &self.verts[mf.vert_base..];
+        let mut polygon = Vec::new();
         let first = range.start;
         for (t, tri) in model.triangles[range].iter().enumerate() {
             let t = t + first;
-            stats.triangles_in += 1;
+            out.stats.triangles_in += 1;
             let vi = tri
                 .corners
                 .map(|c| model.corner_vertex[c as usize] as usize);
-            let codes = vi.map(|i| self.verts[i].code);
+            let tv = vi.map(|i| verts[i]);
             let draw = Draw {
                 model: model_index,
                 face: tri.face,
-                slot: slot_base + tri.face,
+                slot: mf.slot_base + tri.face,
                 triangle: u32::try_from(t).unwrap_or(u32::MAX),
             };
-            if codes[0] & codes[1] & codes[2] != 0 {
-                stats.rejected += 1;
+            if tv[0].code & tv[1].code & tv[2].code != 0 {
+                out.stats.rejected += 1;
                 continue;
             }
-            if codes[0] | codes[1] | codes[2] == 0 {
-                let sv = vi.map(|i| self.verts[i].screen);
-                let attrs = if n_attrs == 0 {
-                    [[0.0; ATTRS]; 3]
+            if tv[0].code | tv[1].code | tv[2].code == 0 {
+                let sv = tv.map(|v| v.screen());
+                let drawn = if n_attrs == 0 {
+                    self.push_triangle(out, sv, &[[0.0; ATTRS]; 3], mf.cull_back, draw)
                 } else {
                     let mut a = [[0.0; ATTRS]; 3];
                     for k in 0..3 {
                         let raw = corner_attrs(ctx, model, tri.corners[k] as usize, tri.face);
                         a[k] = raw.map(|x| f64::from(x) * sv[k].inv_w);
                     }
-                    a
+                    self.push_triangle(out, sv, &a, mf.cull_back, draw)
                 };
-                if !push_triangle(&mut set, grid, sv, &attrs, n_attrs, cull_back, draw, stats) {
-                    stats.rejected += 1;
+                if !drawn {
+                    out.stats.rejected += 1;
                 }
                 continue;
             }
-            let verts = [0, 1, 2].map(|k| ClipVertex {
-                clip: self.verts[vi[k]].clip,
+            let cv = [0, 1, 2].map(|k| ClipVertex {
+                clip: *self.clip_from_world * model.positions64[vi[k]].extend(1.0),
                 attrs: corner_attrs(ctx, model, tri.corners[k] as usize, tri.face),
             });
-            if clip_triangle(&verts, volume, &mut polygon) == ClipOutcome::Rejected {
-                stats.rejected += 1;
+            if clip_triangle(&cv, volume, &mut polygon) == ClipOutcome::Rejected {
+                out.stats.rejected += 1;
                 continue;
             }
-            stats.clipped += 1;
+            out.stats.clipped += 1;
             let mut projected = [(
                 ScreenVertex {
                     x: SubPx(0),
@@ -651,59 +875,60 @@ impl ChunkJob<'_> {
             let mut any = false;
             for k in 1..polygon.len().min(9) - 1 {
                 let tri3 = [projected[0], projected[k], projected[k + 1]];
-                any |= push_triangle(
-                    &mut set,
-                    grid,
+                any |= self.push_triangle(
+                    out,
                     tri3.map(|t| t.0),
                     &tri3.map(|t| t.1),
-                    n_attrs,
-                    cull_back,
+                    mf.cull_back,
                     draw,
-                    stats,
                 );
             }
             if !any {
-                stats.rejected += 1;
+                out.stats.rejected += 1;
             }
         }
-        (set, counts)
     }
-}
 
-/// Sets up one screen triangle and appends it (unless it covers no sample
-/// or is culled). Returns whether it was drawn or culled.
-#[allow(clippy::too_many_arguments)]
-fn push_triangle(
-    set: &mut Frameset,
-    grid: &Grid,
-    sv: [ScreenVertex; 3],
-    attrs_over_w: &[[f64; ATTRS]; 3],
-    n_attrs: usize,
-    cull_back: bool,
-    draw: Draw,
-    stats: &mut Stats,
-) -> bool {
-    let index = u32::try_from(set.draws.len()).unwrap_or(u32::MAX);
-    let Some(mut s) = setup(&sv, grid, index) else {
-        return false;
-    };
-    if cull_back && s.back {
-        stats.culled += 1;
-        return true;
-    }
-    s.attr_first = u32::try_from(set.attrs.len()).unwrap_or(u32::MAX);
-    if n_attrs > 0 {
-        let px = sv.map(|t| t.x.to_px());
-        let py = sv.map(|t| t.y.to_px());
-        for a in 0..n_attrs {
-            set.attrs
-                .push(Plane::through(px, py, attrs_over_w.map(|t| t[a])));
+    /// Sets up one screen triangle and appends it to `out` (unless it
+    /// covers no sample or is culled), binned. Returns whether it was drawn
+    /// or culled.
+    #[inline]
+    fn push_triangle(
+        &self,
+        out: &mut Chunk,
+        sv: [ScreenVertex; 3],
+        attrs_over_w: &[[f64; ATTRS]; 3],
+        cull_back: bool,
+        draw: Draw,
+    ) -> bool {
+        let Some(s) = setup(&sv, self.grid, draw.slot) else {
+            return false;
+        };
+        if cull_back && s.back() {
+            out.stats.culled += 1;
+            return true;
         }
+        let local = u32::try_from(out.setups.len()).unwrap_or(u32::MAX);
+        if self.n_attrs > 0 {
+            let px = sv.map(|t| t.x.to_px());
+            let py = sv.map(|t| t.y.to_px());
+            for a in 0..self.n_attrs {
+                out.attrs
+                    .push(Plane::through(px, py, attrs_over_w.map(|t| t[a])));
+            }
+        }
+        out.draws.push(draw);
+        let first = usize::try_from(i64::from(s.rows.0) / self.band_sample_rows).unwrap_or(0);
+        let last = usize::try_from(i64::from(s.rows.1) / self.band_sample_rows)
+            .unwrap_or(0)
+            .min(self.n_bands - 1);
+        for bin in &mut out.bins[first..=last] {
+            bin.push(local);
+        }
+        out.setups.push(s);
+        out.stats.drawn += 1;
+        true
     }
-    set.draws.push(draw);
-    set.setups.push(s);
-    stats.drawn += 1;
-    true
 }
 
 /// Perspective divide, viewport and snapping.
@@ -735,40 +960,40 @@ fn band_rows(scene: &Scene, options: &Options) -> u32 {
 /// The band pass of one frame.
 struct Bands<'a> {
     grid: &'a Grid,
-    setups: &'a [Setup],
+    set: &'a Frameset,
     spheres: &'a [sphere::ScreenSphere],
     scene: &'a Scene,
     options: &'a Options,
+    rows_per_band: u32,
+    /// Band buffers, one per worker thread.
+    buffers: &'a [std::sync::Mutex<Band>],
     /// Per-sample winners of the whole grid, when asked for.
     ids: Option<std::sync::Mutex<Vec<u32>>>,
 }
 
+/// `0x00RRGGBB`.
+fn pack(c: [u8; 3]) -> u32 {
+    (u32::from(c[0]) << 16) | (u32::from(c[1]) << 8) | u32::from(c[2])
+}
+
 impl Bands<'_> {
-    /// Bins the setups, then per band (in parallel): clear, depth pass in
+    /// Per band (in parallel): clear, depth pass over the band's bins in
     /// draw order, spheres, shading of the winners, 8-bit resolve.
     fn run<S: Shader>(&self, shader: &S, frame: &mut Frame, stats: &mut Stats) {
-        let (grid, scene) = (self.grid, self.scene);
-        let rows_per_band = band_rows(scene, self.options);
+        let (grid, scene, set) = (self.grid, self.scene, self.set);
         let s = i64::from(scene.samples);
-        let band_sample_rows = i64::from(rows_per_band) * s;
-        let n_bands = scene.height.div_ceil(rows_per_band) as usize;
-        // Bin every setup into the bands its rows touch, once a frame.
-        let mut bins: Vec<Vec<u32>> = vec![Vec::new(); n_bands];
-        for (i, st) in self.setups.iter().enumerate() {
-            let first = usize::try_from(st.rows.0 / band_sample_rows).unwrap_or(0);
-            let last = usize::try_from(st.rows.1 / band_sample_rows)
-                .unwrap_or(0)
-                .min(n_bands - 1);
-            for bin in &mut bins[first..=last] {
-                bin.push(u32::try_from(i).unwrap_or(u32::MAX));
-            }
-        }
+        let band_sample_rows = i64::from(self.rows_per_band) * s;
         let tested = AtomicU64::new(0);
         let written = AtomicU64::new(0);
         let shaded = AtomicU64::new(0);
         let row_bytes = scene.width as usize * 3;
         let immediate = !self.options.deferred;
-        // Flat with one sample a pixel: colours go straight into the frame
+        let coverage = if self.options.small_triangles {
+            Coverage::Auto
+        } else {
+            Coverage::Spans
+        };
+        // Flat with one sample a pixel: each sample's payload is its colour
         // (the visibility of a constant colour needs no second pass).
         let direct = scene.shading == Shading::Flat
             && scene.samples == 1
@@ -778,36 +1003,77 @@ impl Bands<'_> {
             && self.options.lazy_flat;
         let bg = clamp01(scene.background);
         let bg = [to_u8(bg.x), to_u8(bg.y), to_u8(bg.z)];
+        let chunks = &set.chunks[..set.used];
         frame
             .rgb
-            .par_chunks_mut(row_bytes * rows_per_band as usize)
-            .zip(bins.par_iter())
+            .par_chunks_mut(row_bytes * self.rows_per_band as usize)
             .enumerate()
-            .for_each_init(Band::default, |band, (b, (rgb, bin))| {
+            .for_each(|(b, rgb)| {
+                let slot = rayon::current_thread_index().unwrap_or(0) % self.buffers.len().max(1);
+                let mut own = None;
+                let mut guard = self.buffers.get(slot).and_then(|m| m.try_lock().ok());
+                let band: &mut Band = match guard.as_deref_mut() {
+                    Some(band) => band,
+                    None => own.insert(Band::default()),
+                };
                 let row0 = i64::try_from(b).unwrap_or(0) * band_sample_rows;
                 let rows = i64::try_from(rgb.len() / row_bytes).unwrap_or(0) * s;
-                band.reset(row0, rows, grid.cols, immediate, !direct);
+                band.reset(
+                    row0,
+                    rows,
+                    grid.cols,
+                    immediate,
+                    if direct { pack(bg) } else { NONE },
+                );
                 let mut st = BandStats::default();
+                let mut looked_up = 0u64;
+                for (ci, chunk) in chunks.iter().enumerate() {
+                    let first = u32::try_from(ci).unwrap_or(0) << set.local_bits;
+                    let Some(bin) = chunk.bins.get(b) else {
+                        continue;
+                    };
+                    for &local in bin {
+                        let setup = &chunk.setups[local as usize];
+                        let id = first | local;
+                        if direct {
+                            let mut colour = |px: f32, py: f32| {
+                                looked_up += 1;
+                                pack(shader.shade_u8(id, px, py))
+                            };
+                            band.draw::<S>(
+                                grid,
+                                setup,
+                                id,
+                                Some(&mut colour),
+                                None,
+                                coverage,
+                                &mut st,
+                            );
+                        } else {
+                            band.draw(
+                                grid,
+                                setup,
+                                id,
+                                None,
+                                immediate.then_some(shader),
+                                coverage,
+                                &mut st,
+                            );
+                        }
+                    }
+                }
                 if direct {
-                    for px in rgb.chunks_exact_mut(3) {
-                        px.copy_from_slice(&bg);
-                    }
-                    for &i in bin {
-                        band.draw_direct(grid, self.setups, i, shader, rgb, &mut st);
-                    }
+                    band.unpack_colours(rgb);
                     tested.fetch_add(st.tested, Ordering::Relaxed);
                     written.fetch_add(st.written, Ordering::Relaxed);
-                    shaded.fetch_add(st.shaded, Ordering::Relaxed);
+                    shaded.fetch_add(looked_up, Ordering::Relaxed);
                     return;
-                }
-                for &i in bin {
-                    band.draw(grid, self.setups, i, immediate.then_some(shader), &mut st);
                 }
                 sphere::draw_spheres(
                     band,
                     grid,
                     self.spheres,
-                    self.setups.len(),
+                    set.end_id(),
                     immediate.then_some(shader),
                     &mut st,
                 );
@@ -833,17 +1099,16 @@ impl Bands<'_> {
 /// What the mesh shaders share: the frame's setups and where they came from.
 #[derive(Clone, Copy)]
 struct Surfaces<'a> {
-    setups: &'a [Setup],
-    attrs: &'a [Plane],
-    draws: &'a [Draw],
+    set: &'a Frameset,
     ctx: &'a ShadeContext<'a>,
 }
 
 impl Surfaces<'_> {
-    /// Perspective-correct value of attributes `k..k+3` of `setup` at a point.
+    /// Perspective-correct value of attributes `k..k+3` of setup `id` at a
+    /// point.
     #[inline]
-    fn attr3(&self, setup: &Setup, k: usize, px: f32, py: f32, inv_w: f32) -> Vec3 {
-        let a = &self.attrs[setup.attr_first as usize + k..setup.attr_first as usize + k + 3];
+    fn attr3(&self, id: u32, k: usize, px: f32, py: f32, inv_w: f32) -> Vec3 {
+        let a = &self.set.attrs(id)[k..k + 3];
         Vec3::new(a[0].at(px, py), a[1].at(px, py), a[2].at(px, py)) / inv_w
     }
 }
@@ -854,21 +1119,20 @@ impl Surfaces<'_> {
 struct FlatShader<'a> {
     s: Surfaces<'a>,
     /// `0x01RRGGBB` once computed, 0 before; per face slot and side.
-    bytes: Vec<std::sync::atomic::AtomicU32>,
+    bytes: &'a [std::sync::atomic::AtomicU32],
     /// Clamped colours, only when supersampling.
     floats: Vec<OnceLock<Vec3>>,
     computed: AtomicU64,
 }
 
 impl<'a> FlatShader<'a> {
-    fn new(s: Surfaces<'a>, slots: usize, samples: u32) -> Self {
+    /// `bytes` holds two zeroed cells per face slot.
+    fn new(s: Surfaces<'a>, bytes: &'a [std::sync::atomic::AtomicU32], samples: u32) -> Self {
         FlatShader {
             s,
-            bytes: (0..slots * 2)
-                .map(|_| std::sync::atomic::AtomicU32::new(0))
-                .collect(),
+            bytes,
             floats: if samples > 1 {
-                (0..slots * 2).map(|_| OnceLock::new()).collect()
+                (0..bytes.len()).map(|_| OnceLock::new()).collect()
             } else {
                 Vec::new()
             },
@@ -889,12 +1153,19 @@ impl<'a> FlatShader<'a> {
     }
 
     fn colour_bytes(&self, d: Draw, back: bool) -> [u8; 3] {
-        let cell = &self.bytes[d.slot as usize * 2 + usize::from(back)];
+        self.colour_bytes_with(d.slot, back, || d)
+    }
+
+    /// The bytes of face slot `slot`'s side, computing them (for the face
+    /// `draw` gives) the first time.
+    #[inline]
+    fn colour_bytes_with(&self, slot: u32, back: bool, draw: impl FnOnce() -> Draw) -> [u8; 3] {
+        let cell = &self.bytes[slot as usize * 2 + usize::from(back)];
         let v = cell.load(Ordering::Relaxed);
         let v = if v != 0 {
             v
         } else {
-            let c = self.compute(d, back);
+            let c = self.compute(draw(), back);
             let packed = 0x0100_0000
                 | (u32::from(to_u8(c.x)) << 16)
                 | (u32::from(to_u8(c.y)) << 8)
@@ -944,14 +1215,13 @@ impl<'a> FlatShader<'a> {
 impl Shader for FlatShader<'_> {
     #[inline]
     fn shade(&self, id: u32, _px: f32, _py: f32) -> Vec3 {
-        let setup = &self.s.setups[id as usize];
-        self.colour(self.s.draws[setup.draw as usize], setup.back)
+        self.colour(self.s.set.draw(id), self.s.set.setup(id).back())
     }
 
     #[inline]
     fn shade_u8(&self, id: u32, _px: f32, _py: f32) -> [u8; 3] {
-        let setup = &self.s.setups[id as usize];
-        self.colour_bytes(self.s.draws[setup.draw as usize], setup.back)
+        let setup = self.s.set.setup(id);
+        self.colour_bytes_with(setup.tag(), setup.back(), || self.s.set.draw(id))
     }
 
     fn constant_for(&self, _id: u32) -> bool {
@@ -968,21 +1238,21 @@ struct PixelShader<'a, const PHONG: bool> {
 impl<const PHONG: bool> Shader for PixelShader<'_, PHONG> {
     #[inline]
     fn shade(&self, id: u32, px: f32, py: f32) -> Vec3 {
-        let setup = &self.s.setups[id as usize];
-        let d = self.s.draws[setup.draw as usize];
+        let setup = self.s.set.setup(id);
+        let d = self.s.set.draw(id);
         let ctx = self.s.ctx;
         let model = &ctx.world.models[d.model as usize];
         let face = &model.faces[d.face as usize];
         let inv_w = setup.inv_w.at(px, py);
-        let p = self.s.attr3(setup, 0, px, py, inv_w);
+        let p = self.s.attr3(id, 0, px, py, inv_w);
         let mut n = face.unit_normal;
         if PHONG {
-            let interpolated = self.s.attr3(setup, 3, px, py, inv_w).normalize_or_zero();
+            let interpolated = self.s.attr3(id, 3, px, py, inv_w).normalize_or_zero();
             if interpolated != Vec3::ZERO {
                 n = interpolated;
             }
         }
-        if setup.back {
+        if setup.back() {
             n = -n;
         }
         ctx.phong(p, n, ctx.material(d))
@@ -997,10 +1267,10 @@ struct GouraudShader<'a> {
 impl Shader for GouraudShader<'_> {
     #[inline]
     fn shade(&self, id: u32, px: f32, py: f32) -> Vec3 {
-        let setup = &self.s.setups[id as usize];
+        let setup = self.s.set.setup(id);
         let inv_w = setup.inv_w.at(px, py);
         self.s
-            .attr3(setup, if setup.back { 3 } else { 0 }, px, py, inv_w)
+            .attr3(id, if setup.back() { 3 } else { 0 }, px, py, inv_w)
     }
 }
 
@@ -1053,21 +1323,21 @@ pub fn sample_geometry(scene: &Scene, world: &World) -> Vec<Option<SampleGeometr
         world,
         terms: Terms::ALL,
     };
-    let mut stats = Stats::default();
-    let set = build_setups(
+    let n_rows = grid.rows.max(1);
+    let mut scratch = Scratch::default();
+    build_setups(
         &ctx,
         &grid,
         &clip_from_world,
         &Options::NO_SHORTCUTS,
-        &mut stats,
+        n_rows,
+        1,
+        &mut scratch,
+        &mut Stats::default(),
     );
+    let set = &scratch.set;
     let spheres = sphere::prepare_spheres(scene, &clip_from_world);
-    let surfaces = Surfaces {
-        setups: &set.setups,
-        attrs: &set.attrs,
-        draws: &set.draws,
-        ctx: &ctx,
-    };
+    let surfaces = Surfaces { set, ctx: &ctx };
     // Gouraud: the renderer's own vertex-colour planes, for its exact value
     // (the setups are the same triangles in the same order in any layout).
     let gouraud_ctx = ShadeContext {
@@ -1075,36 +1345,36 @@ pub fn sample_geometry(scene: &Scene, world: &World) -> Vec<Option<SampleGeometr
         world,
         terms: Terms::ALL,
     };
-    let gouraud_set = (scene.shading == Shading::Gouraud && world.vertex_normals).then(|| {
+    let gouraud_scratch = (scene.shading == Shading::Gouraud && world.vertex_normals).then(|| {
+        let mut g = Scratch::default();
         build_setups(
             &gouraud_ctx,
             &grid,
             &clip_from_world,
             &Options::NO_SHORTCUTS,
+            n_rows,
+            1,
+            &mut g,
             &mut Stats::default(),
-        )
+        );
+        g
     });
     let mut band = Band::default();
-    band.reset(0, grid.rows, grid.cols, false, true);
+    band.reset(0, grid.rows, grid.cols, false, NONE);
     let mut st = BandStats::default();
-    for i in 0..set.setups.len() {
+    for id in set.ids() {
         band.draw::<GouraudShader<'_>>(
             &grid,
-            &set.setups,
-            u32::try_from(i).unwrap_or(u32::MAX),
+            set.setup(id),
+            id,
             None,
+            None,
+            Coverage::Spans,
             &mut st,
         );
     }
-    sphere::draw_spheres::<GouraudShader<'_>>(
-        &mut band,
-        &grid,
-        &spheres,
-        set.setups.len(),
-        None,
-        &mut st,
-    );
-    let n_setups = set.setups.len();
+    let end = set.end_id();
+    sphere::draw_spheres::<GouraudShader<'_>>(&mut band, &grid, &spheres, end, None, &mut st);
     band.id
         .iter()
         .enumerate()
@@ -1115,14 +1385,14 @@ pub fn sample_geometry(scene: &Scene, world: &World) -> Vec<Option<SampleGeometr
             let k = i64::try_from(k).unwrap_or(0);
             let (px, py) = (grid.coord(k % grid.cols), grid.coord(k / grid.cols));
             let i = id as usize;
-            if i >= n_setups {
-                let sp = &spheres[i - n_setups];
+            if i >= end {
+                let sp = &spheres[i - end];
                 let hit = sp.hit(f64::from(px), f64::from(py))?;
                 let p = sp.rays.eye + sp.rays.dir(f64::from(px), f64::from(py)) * hit.t;
                 let n = (p - sp.center).normalize_or_zero();
                 #[allow(clippy::cast_possible_truncation)]
                 return Some(SampleGeometry {
-                    surface: Surface::Sphere(u32::try_from(i - n_setups).unwrap_or(u32::MAX)),
+                    surface: Surface::Sphere(u32::try_from(i - end).unwrap_or(u32::MAX)),
                     depth: hit.t as f32,
                     p: p.as_vec3(),
                     n: if hit.inside {
@@ -1137,33 +1407,31 @@ pub fn sample_geometry(scene: &Scene, world: &World) -> Vec<Option<SampleGeometr
                     gouraud: None,
                 });
             }
-            let setup = &set.setups[i];
-            let d = set.draws[setup.draw as usize];
+            let setup = set.setup(id);
+            let d = set.draw(id);
             let model = &world.models[d.model as usize];
             let face = &model.faces[d.face as usize];
             let inv_w = setup.inv_w.at(px, py);
-            let point = surfaces.attr3(setup, 0, px, py, inv_w);
+            let point = surfaces.attr3(id, 0, px, py, inv_w);
             let mut n = face.unit_normal;
             if world.vertex_normals && matches!(scene.shading, Shading::Phong | Shading::Gouraud) {
-                let interpolated = surfaces.attr3(setup, 3, px, py, inv_w).normalize_or_zero();
+                let interpolated = surfaces.attr3(id, 3, px, py, inv_w).normalize_or_zero();
                 if interpolated != Vec3::ZERO {
                     n = interpolated;
                 }
             }
-            if setup.back {
+            if setup.back() {
                 n = -n;
             }
             let tri = model.triangles[d.triangle as usize];
-            let gouraud = gouraud_set.as_ref().and_then(|g| {
-                let g_setup = g.setups.get(i)?;
+            let gouraud = gouraud_scratch.as_ref().map(|g| {
                 let g_surfaces = Surfaces {
-                    setups: &g.setups,
-                    attrs: &g.attrs,
-                    draws: &g.draws,
+                    set: &g.set,
                     ctx: &gouraud_ctx,
                 };
-                let k = if g_setup.back { 3 } else { 0 };
-                Some(g_surfaces.attr3(g_setup, k, px, py, g_setup.inv_w.at(px, py)))
+                let g_setup = g.set.setup(id);
+                let k = if g_setup.back() { 3 } else { 0 };
+                g_surfaces.attr3(id, k, px, py, g_setup.inv_w.at(px, py))
             });
             Some(SampleGeometry {
                 surface: Surface::Face(FaceId {
@@ -1177,7 +1445,7 @@ pub fn sample_geometry(scene: &Scene, world: &World) -> Vec<Option<SampleGeometr
                     point
                 },
                 n,
-                back: setup.back,
+                back: setup.back(),
                 material: model.materials[face.material as usize],
                 corners: Some((d.model, tri.corners)),
                 surface_point: point,

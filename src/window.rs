@@ -24,7 +24,7 @@ use minifb::{HasWindowHandle, KeyRepeat, MouseButton, MouseMode, Window, WindowO
 
 use crate::error::{Error, Result};
 use crate::frame::Frame;
-use crate::render::{render_world, Loaded, Options, Stats, World};
+use crate::render::{Loaded, Options, Renderer, Stats, World};
 use crate::scene::{Scene, MAX_SIZE};
 use crate::view::{
     action_for, drag_action, preview_world, screenshot_path, state_toml, wheel_action, Effect, Key,
@@ -114,6 +114,8 @@ struct Viewer<'a> {
     /// The state changed since `shown` was rendered.
     dirty: bool,
     preview_times: PreviewTimes,
+    /// Keeps its thread pool and buffers between frames.
+    renderer: Renderer,
     message: Option<(String, Instant)>,
     buffer: Vec<u32>,
     wayland: bool,
@@ -143,6 +145,7 @@ pub fn run(loaded: &Loaded, plan: &Plan) -> Result<()> {
         shown: None,
         dirty: true,
         preview_times: PreviewTimes::default(),
+        renderer: Renderer::new(0),
         message: None,
         buffer: Vec::new(),
         wayland,
@@ -358,7 +361,7 @@ impl Viewer<'_> {
             (Quality::Preview { .. }, Some(simple)) => simple,
             _ => &self.world,
         };
-        let (frame, stats) = render_world(&scene, world, &Options::default());
+        let (frame, stats) = self.renderer.render(&scene, world, &Options::default());
         let ms = start.elapsed().as_secs_f64() * 1e3;
         if let Quality::Preview { divisor } = quality {
             self.preview_times.record(divisor, ms);

@@ -23,7 +23,7 @@ fn hits(grid: &Grid, tris: &[[ScreenVertex; 3]]) -> Vec<u8> {
     let mut count = vec![0u8; (grid.cols * grid.rows) as usize];
     for t in tris {
         let Some(s) = setup(t, grid, 0) else { continue };
-        for r in s.rows.0..=s.rows.1 {
+        for r in i64::from(s.rows.0)..=i64::from(s.rows.1) {
             if let Some((lo, hi)) = s.span(r) {
                 for c in lo..=hi {
                     count[(r * grid.cols + c) as usize] += 1;
@@ -248,7 +248,7 @@ fn spans_equal_brute_force_point_in_triangle_including_slivers_and_huge_ones() {
             let st = setup(&tri, &grid, 0);
             for r in 0..grid.rows {
                 let span = st.and_then(|st| {
-                    if r < st.rows.0 || r > st.rows.1 {
+                    if r < i64::from(st.rows.0) || r > i64::from(st.rows.1) {
                         None
                     } else {
                         st.span(r)

@@ -52,6 +52,13 @@ fn variants() -> Vec<(&'static str, Options)> {
                 ..d
             },
         ),
+        (
+            "spans only",
+            Options {
+                small_triangles: false,
+                ..d
+            },
+        ),
         ("no shortcuts", Options::NO_SHORTCUTS),
     ]
 }

@@ -39,24 +39,37 @@ pub struct Edge {
     bias: i64,
 }
 
-/// What the rasterizer keeps of a triangle.
+impl Edge {
+    /// `E` at the sample-grid point `(xx, yy)` (grid units).
+    #[inline(always)]
+    fn at(&self, xx: i64, yy: i64) -> i64 {
+        self.dx * (yy - self.ay) - self.dy * (xx - self.ax)
+    }
+}
+
+/// What the rasterizer keeps of a triangle: 64 bytes, so that a frame's
+/// setups stream through the cache. The edges are rebuilt from the
+/// vertices where they are used (a few integer operations).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Setup {
-    /// The edges, in the order that makes the signed area positive.
-    pub edges: [Edge; 3],
+    /// Snapped vertex x in grid units (1/256 sample), in the order that
+    /// makes the signed area positive (inside to the right of each edge).
+    pub x: [i32; 3],
+    /// Snapped vertex y in grid units, same order.
+    pub y: [i32; 3],
     /// First and last sample row that can hold a covered sample.
-    pub rows: (i64, i64),
+    pub rows: (i32, i32),
     /// First and last sample column that can hold a covered sample.
-    pub cols: (i64, i64),
+    pub cols: (i32, i32),
     /// `1/w` as a plane in pixel coordinates: the depth (larger is nearer).
     pub inv_w: Plane,
-    /// Index of the first of this triangle's attribute planes.
-    pub attr_first: u32,
-    /// Index of the triangle in the frame's draw list.
-    pub draw: u32,
-    /// Clockwise on screen: its back faces the viewer.
-    pub back: bool,
+    /// The caller's tag (below 2^31: the renderer's face slot), with the
+    /// top bit set for a back face (clockwise on screen).
+    pub tag_back: u32,
 }
+
+/// The top bit of [`Setup::tag_back`].
+const BACK: u32 = 1 << 31;
 
 /// The signed doubled area in the sample grid; positive is clockwise on
 /// screen (y down), the back of a counter-clockwise-in-NDC front face.
@@ -103,10 +116,11 @@ impl Grid {
 /// Sets up a triangle of snapped vertices for `grid`. `None` when it covers
 /// no sample (zero area, or no sample row or column inside its bounds):
 /// that rejection is exact, since such a triangle can cover nothing.
-pub fn setup(v: &[ScreenVertex; 3], grid: &Grid, draw: u32) -> Option<Setup> {
+pub fn setup(v: &[ScreenVertex; 3], grid: &Grid, tag: u32) -> Option<Setup> {
     let s = i64::from(grid.samples);
-    let mut x = v.map(|p| p.x.0 * s);
-    let mut y = v.map(|p| p.y.0 * s);
+    let sx = v.map(|p| p.x.0);
+    let sy = v.map(|p| p.y.0);
+    let (mut x, mut y) = (sx.map(|a| a * s), sy.map(|a| a * s));
     let area2 = signed_area2(x, y);
     if area2 == 0 {
         return None;
@@ -116,69 +130,119 @@ pub fn setup(v: &[ScreenVertex; 3], grid: &Grid, draw: u32) -> Option<Setup> {
         x.swap(1, 2);
         y.swap(1, 2);
     }
+    let (cols, rows) = bounds(x, y, grid)?;
+    let px = v.map(|p| p.x.to_px());
+    let py = v.map(|p| p.y.to_px());
+    let inv_w = Plane::through(px, py, v.map(|p| p.inv_w));
+    #[allow(clippy::cast_possible_truncation)]
+    Some(Setup {
+        // The bit budget (fixed.rs) keeps grid coordinates below 2^29.
+        x: x.map(|a| a as i32),
+        y: y.map(|a| a as i32),
+        rows,
+        cols,
+        inv_w,
+        tag_back: (tag & !BACK) | if back { BACK } else { 0 },
+    })
+}
+
+/// The sample columns and rows a triangle's bounds hold, clipped to the
+/// grid, or `None` if either range is empty.
+#[inline]
+#[allow(clippy::cast_possible_truncation)]
+fn bounds(x: [i64; 3], y: [i64; 3], grid: &Grid) -> Option<((i32, i32), (i32, i32))> {
     // Sample centres sit at SUBPX * c + SUBPX / 2 in grid units.
     let half = SUBPX / 2;
-    let (xmin, xmax) = (x.iter().min()?, x.iter().max()?);
-    let (ymin, ymax) = (y.iter().min()?, y.iter().max()?);
-    let cols = (
-        ceil_div(xmin - half, SUBPX).max(0),
-        floor_div(xmax - half, SUBPX).min(grid.cols - 1),
-    );
-    let rows = (
-        ceil_div(ymin - half, SUBPX).max(0),
-        floor_div(ymax - half, SUBPX).min(grid.rows - 1),
-    );
-    if cols.0 > cols.1 || rows.0 > rows.1 {
+    let xmin = x[0].min(x[1]).min(x[2]);
+    let xmax = x[0].max(x[1]).max(x[2]);
+    let ymin = y[0].min(y[1]).min(y[2]);
+    let ymax = y[0].max(y[1]).max(y[2]);
+    let c0 = ceil_div(xmin - half, SUBPX).max(0);
+    let c1 = floor_div(xmax - half, SUBPX).min(grid.cols - 1);
+    let r0 = ceil_div(ymin - half, SUBPX).max(0);
+    let r1 = floor_div(ymax - half, SUBPX).min(grid.rows - 1);
+    if c0 > c1 || r0 > r1 {
         return None;
     }
-    let edges = [0usize, 1, 2].map(|i| {
-        let j = (i + 1) % 3;
-        let (dx, dy) = (x[j] - x[i], y[j] - y[i]);
+    Some(((c0 as i32, c1 as i32), (r0 as i32, r1 as i32)))
+}
+
+impl Setup {
+    /// Whether the triangle is clockwise on screen (its back faces the
+    /// viewer).
+    #[inline]
+    pub fn back(&self) -> bool {
+        self.tag_back & BACK != 0
+    }
+
+    /// The tag given to [`setup`].
+    #[inline]
+    pub fn tag(&self) -> u32 {
+        self.tag_back & !BACK
+    }
+
+    /// The three edges with their top-left bias.
+    #[inline(always)]
+    pub fn edges(&self) -> [Edge; 3] {
+        [self.edge(0, 1), self.edge(1, 2), self.edge(2, 0)]
+    }
+
+    /// The edge from vertex `i` to vertex `j`.
+    #[inline(always)]
+    fn edge(&self, i: usize, j: usize) -> Edge {
+        let (ax, ay) = (i64::from(self.x[i]), i64::from(self.y[i]));
+        let (dx, dy) = (i64::from(self.x[j]) - ax, i64::from(self.y[j]) - ay);
         // With positive area and y down, the inside is to the right of each
         // edge: a top edge runs right (dy = 0, dx > 0), a left edge runs up.
         let top_left = (dy == 0 && dx > 0) || dy < 0;
         Edge {
-            ax: x[i],
-            ay: y[i],
+            ax,
+            ay,
             dx,
             dy,
             bias: i64::from(!top_left),
         }
-    });
-    let px = v.map(|p| p.x.to_px());
-    let py = v.map(|p| p.y.to_px());
-    let inv_w = Plane::through(px, py, v.map(|p| p.inv_w));
-    Some(Setup {
-        edges,
-        rows,
-        cols,
-        inv_w,
-        attr_first: 0,
-        draw,
-        back,
-    })
-}
+    }
 
-impl Setup {
+    /// Whether the bounds are small enough for [`Setup::small_edges`]:
+    /// under 128 samples a side, so every edge function inside the bounds
+    /// is below 2^31.
+    #[inline]
+    pub fn is_small(&self) -> bool {
+        let ext =
+            |v: [i32; 3]| i64::from(v[0].max(v[1]).max(v[2])) - i64::from(v[0].min(v[1]).min(v[2]));
+        ext(self.x) < SMALL && ext(self.y) < SMALL
+    }
+
     /// The inclusive range of sample columns of row `r` inside the triangle
     /// (top-left rule), exactly, or `None`.
     #[inline]
     pub fn span(&self, r: i64) -> Option<(i64, i64)> {
+        self.span_with(&self.edges(), r)
+    }
+
+    /// [`Setup::span`] with the edges already built.
+    #[inline(always)]
+    pub fn span_with(&self, edges: &[Edge; 3], r: i64) -> Option<(i64, i64)> {
         let yy = SUBPX * r + SUBPX / 2;
-        let (mut lo, mut hi) = self.cols;
-        for e in &self.edges {
-            // E(X) = k - dy X; inside where E >= bias.
+        let (mut lo, mut hi) = (i64::from(self.cols.0), i64::from(self.cols.1));
+        for e in edges {
+            // E(X) = k - dy X; inside where E >= bias. At the sample
+            // centre X = SUBPX c + SUBPX / 2 that is one linear inequality
+            // in c, solved by one exact division.
             let k = e.dx * (yy - e.ay) + e.dy * e.ax;
             if e.dy == 0 {
                 if k < e.bias {
                     return None;
                 }
             } else if e.dy < 0 {
-                let x_min = ceil_div(e.bias - k, -e.dy);
-                lo = lo.max(ceil_div(x_min - SUBPX / 2, SUBPX));
+                // -dy (SUBPX c + SUBPX/2) >= bias - k
+                let n = e.bias - k + e.dy * (SUBPX / 2);
+                lo = lo.max(ceil_div(n, -e.dy * SUBPX));
             } else {
-                let x_max = floor_div(k - e.bias, e.dy);
-                hi = hi.min(floor_div(x_max - SUBPX / 2, SUBPX));
+                // dy (SUBPX c + SUBPX/2) <= k - bias
+                let n = k - e.bias - e.dy * (SUBPX / 2);
+                hi = hi.min(floor_div(n, e.dy * SUBPX));
             }
         }
         (lo <= hi).then_some((lo, hi))
@@ -188,11 +252,51 @@ impl Setup {
     /// brute-force twin of [`Setup::span`], for tests).
     pub fn covers(&self, c: i64, r: i64) -> bool {
         let (xx, yy) = (SUBPX * c + SUBPX / 2, SUBPX * r + SUBPX / 2);
-        self.edges
-            .iter()
-            .all(|e| e.dx * (yy - e.ay) - e.dy * (xx - e.ax) >= e.bias)
+        self.edges().iter().all(|e| e.at(xx, yy) >= e.bias)
+    }
+
+    /// For a [`Setup::is_small`] triangle, the edge functions from row `r`
+    /// on as 32-bit integers: for each edge, `E - bias` at the first column
+    /// of the bounds in row `r`, its step a column and its step a row. A
+    /// sample is inside where all three are non-negative. Exact: inside the
+    /// bounds, `|E| < 2 * 2^15 * 2^15`.
+    #[inline(always)]
+    #[allow(clippy::cast_possible_truncation)]
+    pub fn small_start(&self, edges: &[Edge; 3], r: i64) -> SmallEdges {
+        let yy = SUBPX * r + SUBPX / 2;
+        let xx = SUBPX * i64::from(self.cols.0) + SUBPX / 2;
+        SmallEdges {
+            start: edges.map(|e| (e.at(xx, yy) - e.bias) as i32),
+            col: edges.map(|e| (-e.dy * SUBPX) as i32),
+            row: edges.map(|e| (e.dx * SUBPX) as i32),
+        }
     }
 }
+
+/// 32-bit edge functions of a small triangle (see [`Setup::small_start`]).
+#[derive(Debug, Clone, Copy)]
+pub struct SmallEdges {
+    /// `E - bias` of each edge at the first sample of the current row.
+    pub start: [i32; 3],
+    /// Step a column.
+    pub col: [i32; 3],
+    /// Step a row.
+    pub row: [i32; 3],
+}
+
+impl SmallEdges {
+    /// Moves to the next row (wrapping past the bounds, where the values
+    /// are no longer used).
+    #[inline(always)]
+    pub fn next_row(&mut self) {
+        for k in 0..3 {
+            self.start[k] = self.start[k].wrapping_add(self.row[k]);
+        }
+    }
+}
+
+/// The bound (grid units, exclusive) on a small triangle's extent.
+const SMALL: i64 = 1 << 15;
 
 #[cfg(test)]
 mod tests {
@@ -226,7 +330,7 @@ mod tests {
                 continue;
             };
             for r in 0..grid.rows {
-                let span = if r < s.rows.0 || r > s.rows.1 {
+                let span = if r < i64::from(s.rows.0) || r > i64::from(s.rows.1) {
                     None
                 } else {
                     s.span(r)

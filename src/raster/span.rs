@@ -5,12 +5,17 @@
 //! afterwards, once a sample, for the winner only ([`Band::resolve`]).
 
 use glam::Vec3;
+use wide::{f32x4, i32x4};
 
-use super::{Grid, Setup};
+use super::{Grid, Setup, SmallEdges};
 use crate::light::{clamp01, to_u8};
 
 /// Marks a sample no triangle covers.
 pub const NONE: u32 = u32::MAX;
+
+/// A winner's payload not yet computed (never a packed `0x00RRGGBB`
+/// colour, the only lazy payloads).
+const PENDING: u32 = 0xFF00_0000;
 
 /// What colours a visible sample: one implementation per shading mode,
 /// chosen once a draw and monomorphised below it.
@@ -65,43 +70,213 @@ pub struct BandStats {
     pub shaded: u64,
 }
 
-/// One row of a triangle's samples in a band: where its span starts and
-/// ends (sample columns, and offsets into the band's buffers), the row's
-/// pixel coordinate and the depth plane's value at the start of the row.
-struct RowSpan {
-    c_lo: i64,
-    py: f32,
+/// Counts of one row's depth loop.
+#[derive(Clone, Copy, Default)]
+struct RowCount {
+    tested: u32,
+    written: u32,
+}
+
+/// The depth loop of one row of a small triangle: every sample of the
+/// bounds, inside where the three 32-bit edge functions are non-negative
+/// (`e` holds `E - bias` at the first sample and steps by `step`), then
+/// the strict nearer-than test; a winner takes `payload`. Branch-free so
+/// that it vectorises.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn row_small(
+    depth: &mut [f32],
+    ids: &mut [u32],
+    mut e: [i32; 3],
+    step: [i32; 3],
+    c_lo: i32,
+    inv_samples: f32,
     row_depth: f32,
-    base: usize,
-    lo: usize,
-    hi: usize,
+    plane_a: f32,
+    plane_x0: f32,
+    payload: u32,
+) -> RowCount {
+    let mut n = RowCount::default();
+    for (k, (d, i)) in depth.iter_mut().zip(ids.iter_mut()).enumerate() {
+        #[allow(clippy::cast_possible_truncation, clippy::cast_possible_wrap)]
+        let c = c_lo + k as i32;
+        #[allow(clippy::cast_precision_loss)]
+        let px = (c as f32 + 0.5) * inv_samples;
+        let z = row_depth + plane_a * (px - plane_x0);
+        let inside = (e[0] | e[1] | e[2]) >= 0;
+        let win = inside & (z > *d);
+        *d = if win { z } else { *d };
+        *i = if win { payload } else { *i };
+        n.tested += u32::from(inside);
+        n.written += u32::from(win);
+        e[0] = e[0].wrapping_add(step[0]);
+        e[1] = e[1].wrapping_add(step[1]);
+        e[2] = e[2].wrapping_add(step[2]);
+    }
+    n
+}
+
+/// A small triangle's rows of at most `4 G` samples, as `G` groups of four
+/// lanes (which may run past the bounds, never past the band's row: the
+/// lanes past the bounds are masked off and store back what they read).
+/// The per-lane terms are made once a triangle.
+struct Block<const G: usize> {
+    /// `col * k` per edge and lane.
+    lane_e: [[i32x4; G]; 3],
+    /// `a * (px - x0)` per lane, the x term of the depth plane.
+    lane_z: [f32x4; G],
+    /// All ones for the lanes inside the bounds.
+    lane_mask: [i32x4; G],
+}
+
+/// The bits of a float mask as integers.
+#[inline(always)]
+fn as_i32(v: f32x4) -> i32x4 {
+    i32x4::from_ne_bytes(v.to_ne_bytes())
+}
+
+/// The bits of an integer mask as floats.
+#[inline(always)]
+fn as_f32(v: i32x4) -> f32x4 {
+    f32x4::from_ne_bytes(v.to_ne_bytes())
+}
+
+impl<const G: usize> Block<G> {
+    #[inline(always)]
+    #[allow(clippy::cast_possible_truncation, clippy::cast_possible_wrap)]
+    fn new(
+        col: [i32; 3],
+        c_lo: i32,
+        len: usize,
+        inv_samples: f32,
+        plane_a: f32,
+        plane_x0: f32,
+    ) -> Self {
+        let mut lane_e = [[i32x4::ZERO; G]; 3];
+        let mut lane_z = [f32x4::ZERO; G];
+        let mut lane_mask = [i32x4::ZERO; G];
+        for g in 0..G {
+            let mut e = [[0i32; 4]; 3];
+            let mut z = [0f32; 4];
+            let mut m = [0i32; 4];
+            for l in 0..4 {
+                let k = 4 * g + l;
+                for i in 0..3 {
+                    e[i][l] = col[i].wrapping_mul(k as i32);
+                }
+                #[allow(clippy::cast_precision_loss)]
+                let px = ((c_lo + k as i32) as f32 + 0.5) * inv_samples;
+                z[l] = plane_a * (px - plane_x0);
+                m[l] = if k < len { -1 } else { 0 };
+            }
+            for i in 0..3 {
+                lane_e[i][g] = i32x4::new(e[i]);
+            }
+            lane_z[g] = f32x4::new(z);
+            lane_mask[g] = i32x4::new(m);
+        }
+        Block {
+            lane_e,
+            lane_z,
+            lane_mask,
+        }
+    }
+
+    /// One row (`depth` and `ids` hold `4 G` samples): `e` is `E - bias`
+    /// at the row's first sample.
+    #[inline(always)]
+    fn row(
+        &self,
+        depth: &mut [f32],
+        ids: &mut [u32],
+        e: [i32; 3],
+        row_depth: f32,
+        payload: u32,
+    ) -> RowCount {
+        let (e0, e1, e2) = (i32x4::splat(e[0]), i32x4::splat(e[1]), i32x4::splat(e[2]));
+        let rd = f32x4::splat(row_depth);
+        #[allow(clippy::cast_possible_wrap)]
+        let pv = i32x4::splat(payload as i32);
+        let mut tested = 0u32;
+        let mut written = 0u32;
+        for (g, (d4, i4)) in depth
+            .chunks_exact_mut(4)
+            .zip(ids.chunks_exact_mut(4))
+            .take(G)
+            .enumerate()
+        {
+            let ee = (e0 + self.lane_e[0][g]) | (e1 + self.lane_e[1][g]) | (e2 + self.lane_e[2][g]);
+            let inside = ee.simd_gt(i32x4::splat(-1)) & self.lane_mask[g];
+            let d = f32x4::new([d4[0], d4[1], d4[2], d4[3]]);
+            let z = rd + self.lane_z[g];
+            let win = inside & as_i32(z.simd_gt(d));
+            d4.copy_from_slice(&as_f32(win).select(z, d).to_array());
+            #[allow(clippy::cast_possible_wrap)]
+            let old = i32x4::new([i4[0] as i32, i4[1] as i32, i4[2] as i32, i4[3] as i32]);
+            #[allow(clippy::cast_sign_loss)]
+            let new = win.select(pv, old).to_array().map(|v| v as u32);
+            i4.copy_from_slice(&new);
+            tested += inside.to_bitmask().count_ones();
+            written += win.to_bitmask().count_ones();
+        }
+        RowCount { tested, written }
+    }
+}
+
+/// The depth loop of one row's exact span `c_lo..` (every sample inside).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn row_span(
+    depth: &mut [f32],
+    ids: &mut [u32],
+    c_lo: i32,
+    inv_samples: f32,
+    row_depth: f32,
+    plane_a: f32,
+    plane_x0: f32,
+    payload: u32,
+) -> RowCount {
+    let mut written = 0u32;
+    for (k, (d, i)) in depth.iter_mut().zip(ids.iter_mut()).enumerate() {
+        #[allow(clippy::cast_possible_truncation, clippy::cast_possible_wrap)]
+        let c = c_lo + k as i32;
+        #[allow(clippy::cast_precision_loss)]
+        let px = (c as f32 + 0.5) * inv_samples;
+        let z = row_depth + plane_a * (px - plane_x0);
+        let win = z > *d;
+        *d = if win { z } else { *d };
+        *i = if win { payload } else { *i };
+        written += u32::from(win);
+    }
+    #[allow(clippy::cast_possible_truncation)]
+    RowCount {
+        tested: depth.len() as u32,
+        written,
+    }
+}
+
+/// Which loop draws a triangle's rows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Coverage {
+    /// Small triangles scan their bounds with 32-bit edge functions; the
+    /// rest find each row's exact span by division.
+    Auto,
+    /// Every triangle by spans (the twin the tests compare against).
+    Spans,
 }
 
 impl Band {
     /// The band's sample rows that `setup` can cover.
     #[inline(always)]
     fn rows_of(&self, setup: &Setup) -> std::ops::RangeInclusive<i64> {
-        setup.rows.0.max(self.row0)..=setup.rows.1.min(self.row0 + self.rows - 1)
+        i64::from(setup.rows.0).max(self.row0)
+            ..=i64::from(setup.rows.1).min(self.row0 + self.rows - 1)
     }
 
-    /// Row `r` of `setup` in this band, or `None` where it covers no sample.
-    #[inline(always)]
-    fn row_span(&self, setup: &Setup, grid: &Grid, r: i64) -> Option<RowSpan> {
-        let (c_lo, c_hi) = setup.span(r)?;
-        let py = grid.coord(r);
-        Some(RowSpan {
-            c_lo,
-            py,
-            row_depth: setup.inv_w.row(py),
-            base: usize::try_from((r - self.row0) * self.cols).unwrap_or(0),
-            lo: usize::try_from(c_lo).unwrap_or(0),
-            hi: usize::try_from(c_hi).unwrap_or(0),
-        })
-    }
-
-    /// Resizes and clears the band for sample rows `row0..row0 + rows`
-    /// (the ids only if `ids`, the colours only if `immediate`).
-    pub fn reset(&mut self, row0: i64, rows: i64, cols: i64, immediate: bool, ids: bool) {
+    /// Resizes and clears the band for sample rows `row0..row0 + rows`:
+    /// depth to nothing, ids to `fill`, the colours only if `immediate`.
+    /// The buffers are kept between frames.
+    pub fn reset(&mut self, row0: i64, rows: i64, cols: i64, immediate: bool, fill: u32) {
         self.row0 = row0;
         self.rows = rows;
         self.cols = cols;
@@ -109,118 +284,196 @@ impl Band {
         self.depth.clear();
         self.depth.resize(n, 0.0);
         self.id.clear();
-        if ids {
-            self.id.resize(n, NONE);
-        }
+        self.id.resize(n, fill);
         self.color.clear();
         if immediate {
             self.color.resize(n, Vec3::ZERO);
         }
     }
 
-    /// Depth-tests and stores every sample of `setup` in this band; with
-    /// `immediate`, shades each stored sample at once (the shortcut-off
-    /// twin of deferred shading).
+    /// Depth-tests and stores every sample of `setup` in this band, the
+    /// winners taking `payload`: the setup's id, or (with `lazy`) the value
+    /// `lazy` gives the first time a sample passes, for a triangle whose
+    /// payload is its colour. With `immediate`, shades each stored sample
+    /// at once (the shortcut-off twin of deferred shading).
     #[inline]
+    #[allow(clippy::too_many_arguments)]
     pub fn draw<S: Shader>(
         &mut self,
         grid: &Grid,
-        setups: &[Setup],
-        index: u32,
+        setup: &Setup,
+        id: u32,
+        mut lazy: Option<&mut dyn FnMut(f32, f32) -> u32>,
         immediate: Option<&S>,
+        coverage: Coverage,
         stats: &mut BandStats,
     ) {
-        let setup = &setups[index as usize];
-        for r in self.rows_of(setup) {
-            let Some(RowSpan {
-                c_lo,
-                py,
-                row_depth,
-                base,
-                lo,
-                hi,
-            }) = self.row_span(setup, grid, r)
-            else {
-                continue;
-            };
-            let depth = &mut self.depth[base + lo..=base + hi];
-            let id = &mut self.id[base + lo..=base + hi];
-            stats.tested += (hi - lo + 1) as u64;
-            let a = setup.inv_w.a;
-            let x0 = setup.inv_w.x0;
-            match immediate {
-                None => {
-                    // Branch-free so that it vectorises: every lane computes
-                    // its depth from the plane; strict `>` keeps ties.
-                    let mut written = 0u64;
-                    for (k, (d, i)) in depth.iter_mut().zip(id.iter_mut()).enumerate() {
-                        let z = row_depth + a * (grid.coord(c_lo + k as i64) - x0);
-                        let win = z > *d;
-                        *d = if win { z } else { *d };
-                        *i = if win { index } else { *i };
-                        written += u64::from(win);
+        let edges = setup.edges();
+        let rows = self.rows_of(setup);
+        let plane = setup.inv_w;
+        let inv_s = grid.inv_samples;
+        let cols = usize::try_from(self.cols).unwrap_or(0);
+        // Until the lazy payload is known, winners take PENDING, replaced
+        // in the same row once it is.
+        let mut payload = if lazy.is_some() { None } else { Some(id) };
+        if let Some(shader) = immediate {
+            // The shortcut-off twin: spans only, a shade a store.
+            for r in rows {
+                let Some((lo, hi)) = setup.span_with(&edges, r) else {
+                    continue;
+                };
+                let py = grid.coord(r);
+                let row_depth = plane.row(py);
+                let base = usize::try_from(r - self.row0).unwrap_or(0) * cols;
+                let o = base + usize::try_from(lo).unwrap_or(0);
+                let n = usize::try_from(hi - lo + 1).unwrap_or(0);
+                stats.tested += n as u64;
+                for k in 0..n {
+                    let c = lo + k as i64;
+                    let z = plane.at_row(row_depth, grid.coord(c));
+                    if z > self.depth[o + k] {
+                        self.depth[o + k] = z;
+                        self.id[o + k] = id;
+                        stats.written += 1;
+                        self.color[o + k] = shader.shade(id, grid.coord(c), py);
                     }
-                    stats.written += written;
                 }
-                Some(shader) => {
-                    for (k, (d, i)) in depth.iter_mut().zip(id.iter_mut()).enumerate() {
-                        let c = c_lo + k as i64;
-                        let z = setup.inv_w.at_row(row_depth, grid.coord(c));
-                        if z > *d {
-                            *d = z;
-                            *i = index;
-                            stats.written += 1;
-                            self.color[base + lo + k] = shader.shade(index, grid.coord(c), py);
+            }
+            return;
+        }
+        let mut small = (coverage == Coverage::Auto && setup.is_small())
+            .then(|| setup.small_start(&edges, *rows.start()));
+        if let Some(e) = small {
+            let len = usize::try_from(setup.cols.1 - setup.cols.0 + 1).unwrap_or(0);
+            let lo = usize::try_from(setup.cols.0).unwrap_or(0);
+            if len <= 4 && lo + 4 <= cols {
+                let block = Block::<1>::new(e.col, setup.cols.0, len, inv_s, plane.a, plane.x0);
+                self.draw_blocks(grid, setup, &block, e, rows, id, lazy, stats);
+                return;
+            }
+            if len <= 8 && lo + 8 <= cols {
+                let block = Block::<2>::new(e.col, setup.cols.0, len, inv_s, plane.a, plane.x0);
+                self.draw_blocks(grid, setup, &block, e, rows, id, lazy, stats);
+                return;
+            }
+        }
+        for r in rows {
+            let py = grid.coord(r);
+            let row_depth = plane.row(py);
+            let base = usize::try_from(r - self.row0).unwrap_or(0) * cols;
+            let p = payload.unwrap_or(PENDING);
+            let (lo, n) = match &mut small {
+                Some(e) => {
+                    let (lo, hi) = (setup.cols.0, setup.cols.1);
+                    let o = base + usize::try_from(lo).unwrap_or(0);
+                    let len = usize::try_from(hi - lo + 1).unwrap_or(0);
+                    let n = row_small(
+                        &mut self.depth[o..o + len],
+                        &mut self.id[o..o + len],
+                        e.start,
+                        e.col,
+                        lo,
+                        inv_s,
+                        row_depth,
+                        plane.a,
+                        plane.x0,
+                        p,
+                    );
+                    e.next_row();
+                    (o..o + len, n)
+                }
+                None => {
+                    let Some((lo, hi)) = setup.span_with(&edges, r) else {
+                        continue;
+                    };
+                    let o = base + usize::try_from(lo).unwrap_or(0);
+                    let len = usize::try_from(hi - lo + 1).unwrap_or(0);
+                    #[allow(clippy::cast_possible_truncation)]
+                    let n = row_span(
+                        &mut self.depth[o..o + len],
+                        &mut self.id[o..o + len],
+                        lo as i32,
+                        inv_s,
+                        row_depth,
+                        plane.a,
+                        plane.x0,
+                        p,
+                    );
+                    (o..o + len, n)
+                }
+            };
+            stats.tested += u64::from(n.tested);
+            stats.written += u64::from(n.written);
+            if payload.is_none() && n.written > 0 {
+                if let Some(f) = lazy.as_mut() {
+                    let c = lo.start % cols.max(1);
+                    let v = f(grid.coord(i64::try_from(c).unwrap_or(0)), py);
+                    for i in &mut self.id[lo] {
+                        if *i == PENDING {
+                            *i = v;
                         }
                     }
+                    payload = Some(v);
                 }
             }
         }
     }
 
-    /// One sample a pixel, a colour per surface (flat): depth-tests every
-    /// pixel of `setup` and writes its 8-bit colour straight into `rgb` (the
-    /// band's rows), looking the colour up the first time the triangle wins
-    /// a pixel. The band's `rgb` must start as the background.
-    #[inline]
-    pub fn draw_direct<S: Shader>(
+    /// The rows of a small triangle as blocks of `4 G` lanes from its first
+    /// column (see [`Band::draw`]).
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn draw_blocks<const G: usize>(
         &mut self,
         grid: &Grid,
-        setups: &[Setup],
-        index: u32,
-        shader: &S,
-        rgb: &mut [u8],
+        setup: &Setup,
+        block: &Block<G>,
+        mut e: SmallEdges,
+        rows: std::ops::RangeInclusive<i64>,
+        id: u32,
+        mut lazy: Option<&mut dyn FnMut(f32, f32) -> u32>,
         stats: &mut BandStats,
     ) {
-        let setup = &setups[index as usize];
-        let mut colour: Option<[u8; 3]> = None;
-        for r in self.rows_of(setup) {
-            let Some(RowSpan {
-                c_lo,
-                py,
-                row_depth,
-                base,
-                lo,
-                hi,
-            }) = self.row_span(setup, grid, r)
-            else {
-                continue;
+        let cols = usize::try_from(self.cols).unwrap_or(0);
+        let lo = usize::try_from(setup.cols.0).unwrap_or(0);
+        let mut payload = if lazy.is_some() { None } else { Some(id) };
+        let mut o = usize::try_from(*rows.start() - self.row0).unwrap_or(0) * cols + lo;
+        for r in rows {
+            let py = grid.coord(r);
+            let row_depth = setup.inv_w.row(py);
+            let (Some(depth), Some(ids)) = (
+                self.depth.get_mut(o..o + 4 * G),
+                self.id.get_mut(o..o + 4 * G),
+            ) else {
+                return;
             };
-            let depth = &mut self.depth[base + lo..=base + hi];
-            let out = &mut rgb[(base + lo) * 3..(base + hi + 1) * 3];
-            stats.tested += (hi - lo + 1) as u64;
-            for (k, (d, px)) in depth.iter_mut().zip(out.chunks_exact_mut(3)).enumerate() {
-                let z = setup.inv_w.at_row(row_depth, grid.coord(c_lo + k as i64));
-                if z > *d {
-                    *d = z;
-                    stats.written += 1;
-                    let c = *colour.get_or_insert_with(|| {
-                        stats.shaded += 1;
-                        shader.shade_u8(index, grid.coord(c_lo + k as i64), py)
-                    });
-                    px.copy_from_slice(&c);
+            let n = block.row(depth, ids, e.start, row_depth, payload.unwrap_or(PENDING));
+            stats.tested += u64::from(n.tested);
+            stats.written += u64::from(n.written);
+            if payload.is_none() && n.written > 0 {
+                if let Some(f) = lazy.as_mut() {
+                    let v = f(grid.coord(i64::from(setup.cols.0)), py);
+                    for i in ids.iter_mut() {
+                        if *i == PENDING {
+                            *i = v;
+                        }
+                    }
+                    payload = Some(v);
                 }
             }
+            e.next_row();
+            o += cols;
+        }
+    }
+
+    /// Writes the band's packed `0x00RRGGBB` payloads (the direct flat
+    /// path) to `rgb` as bytes.
+    pub fn unpack_colours(&self, rgb: &mut [u8]) {
+        for (px, &v) in rgb.chunks_exact_mut(3).zip(&self.id) {
+            let [_, r, g, b] = v.to_be_bytes();
+            px[0] = r;
+            px[1] = g;
+            px[2] = b;
         }
     }
 
@@ -301,6 +554,65 @@ impl Band {
                 rgb[o] = to_u8(mean.x);
                 rgb[o + 1] = to_u8(mean.y);
                 rgb[o + 2] = to_u8(mean.z);
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::raster::fixed::SubPx;
+    use crate::raster::{setup, ScreenVertex};
+
+    struct NoShade;
+    impl Shader for NoShade {
+        fn shade(&self, _id: u32, _px: f32, _py: f32) -> Vec3 {
+            Vec3::ZERO
+        }
+    }
+
+    /// Small triangles by blocks and by the generic bounds scan give the
+    /// same depth, winners and counts as exact spans, including at the
+    /// grid's right edge and for slivers.
+    #[test]
+    fn small_triangle_paths_equal_spans() {
+        let mut seed = 99u64;
+        let mut rnd = |scale: f64| {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64 / (1u64 << 53) as f64) * scale
+        };
+        for samples in [1u32, 2] {
+            let grid = Grid::new(40, 24, samples);
+            for n in 0..3000 {
+                let size = [3.0, 6.0, 12.0, 40.0][n % 4];
+                let (cx, cy) = (rnd(44.0) - 2.0, rnd(28.0) - 2.0);
+                let mut tris = Vec::new();
+                for t in 0..4 {
+                    let v = [0; 3].map(|_| ScreenVertex {
+                        x: SubPx::snap(cx + rnd(size)),
+                        y: SubPx::snap(cy + rnd(size)),
+                        inv_w: 0.1 + rnd(1.0),
+                    });
+                    if let Some(s) = setup(&v, &grid, t) {
+                        tris.push(s);
+                    }
+                }
+                let mut bands = [Coverage::Auto, Coverage::Spans].map(|cov| {
+                    let mut b = Band::default();
+                    b.reset(0, grid.rows, grid.cols, false, NONE);
+                    let mut st = BandStats::default();
+                    for (i, s) in tris.iter().enumerate() {
+                        b.draw::<NoShade>(&grid, s, i as u32, None, None, cov, &mut st);
+                    }
+                    (b, st)
+                });
+                let (spans, auto) = (bands[1].clone(), &mut bands[0]);
+                assert_eq!(auto.0.id, spans.0.id, "winners, case {n}");
+                assert_eq!(auto.0.depth, spans.0.depth, "depth, case {n}");
+                assert_eq!(auto.1, spans.1, "counts, case {n}");
             }
         }
     }
