@@ -18,31 +18,37 @@
 //! Nothing here is a second copy of the equation: the renderer's own
 //! [`sample_geometry`] gives the winner, P and N of every sample (same
 //! setup, coverage, depth test and interpolation as a render), and every
-//! term comes from [`light_terms`], every sum from [`phong`], the functions
-//! the shaders call. Gouraud evaluates the equation at the triangle's three
-//! vertices and interpolates with the perspective-correct weights, which
-//! are the world-space barycentric coordinates of the sample's surface
-//! point; the 8-bit value uses the renderer's own interpolation of the
-//! clamped vertex colours (the same bits as the image).
+//! term comes from [`light_terms`], every sum from [`phong_from_eye`], the
+//! functions the shaders call, at the same `P - eye` (the renderer lights
+//! relative to the eye, see [`crate::light`]). Gouraud evaluates the
+//! equation at the triangle's three vertices and interpolates with the
+//! perspective-correct weights, which are the world-space barycentric
+//! coordinates of the sample's surface point; the 8-bit value uses the
+//! renderer's own interpolation of the clamped vertex colours (the same
+//! bits as the image).
 
 use std::fmt;
 use std::path::{Path, PathBuf};
 
-use glam::Vec3;
+use glam::{DVec3, Vec3};
 
 use crate::error::{Error, Result};
 use crate::frame::Frame;
-use crate::light::{clamp01, light_terms, phong, to_u8, LightTerms, Terms};
+use crate::light::{
+    clamp01, eye_lights, light_terms, phong_from_eye, to_u8, view_vector, LightTerms, Terms,
+};
 use crate::raster::Grid;
-use crate::render::{sample_geometry, Loaded, SampleGeometry, Surface, World};
+use crate::render::{corner_from_eye, sample_geometry, Loaded, SampleGeometry, Surface, World};
 use crate::scene::{Light, LightKind, Material, Scene, Shading};
 
 /// The equation evaluated at one point: the contract's quantities, each
-/// light's terms from [`light_terms`] and the sum from [`phong`].
+/// light's terms from [`light_terms`] and the sum from [`phong_from_eye`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct PointTerms {
-    /// Where the equation is evaluated.
+    /// Where the equation is evaluated, in world space (for showing).
     pub p: Vec3,
+    /// The same point as the renderer lights it: `P - eye`.
+    pub p_from_eye: DVec3,
     /// The unit normal (after the two-sided negation).
     pub n: Vec3,
     /// `V = normalize(eye - P)`.
@@ -60,27 +66,40 @@ pub struct PointTerms {
 }
 
 impl PointTerms {
-    /// The equation of `scene` at `p` with unit normal `n`.
+    /// The equation of `scene` at world point `p` with unit normal `n`: at
+    /// `p - eye` formed in f64, as the renderer lights a flat face.
     pub fn at(scene: &Scene, p: Vec3, n: Vec3, material: Material) -> PointTerms {
-        let eye = scene.camera.eye;
-        // The same V as `phong` computes.
-        let v = (eye - p).normalize_or_zero();
-        let lights = scene
-            .lights
+        let p_from_eye = p.as_dvec3() - scene.camera.eye.as_dvec3();
+        PointTerms::from_eye(scene, p, p_from_eye, n, material)
+    }
+
+    /// The equation of `scene` at `p_from_eye = P - eye` (shown as the
+    /// world point `p`) with unit normal `n`: the renderer's numbers.
+    pub fn from_eye(
+        scene: &Scene,
+        p: Vec3,
+        p_from_eye: DVec3,
+        n: Vec3,
+        material: Material,
+    ) -> PointTerms {
+        let eye_lights = eye_lights(&scene.lights, scene.camera.eye.as_dvec3());
+        // The same V as `phong_from_eye` computes.
+        let v = view_vector(p_from_eye);
+        let lights = eye_lights
             .iter()
-            .map(|light| light_terms(light, p, n, v, &material, Terms::ALL))
+            .map(|light| light_terms(light, p_from_eye, n, v, &material, Terms::ALL))
             .collect();
-        let sum = phong(
-            p,
+        let sum = phong_from_eye(
+            p_from_eye,
             n,
-            eye,
             &material,
             scene.ambient,
-            &scene.lights,
+            &eye_lights,
             Terms::ALL,
         );
         PointTerms {
             p,
+            p_from_eye,
             n,
             v,
             material,
@@ -221,9 +240,10 @@ fn check_world(scene: &Scene, world: &World) -> Result<()> {
     Ok(())
 }
 
-/// Perspective-correct interpolation weights at world point `q` of the
-/// triangle `t`: `q`'s barycentric coordinates in the triangle's plane
-/// (in f64; they sum to 1).
+/// Perspective-correct interpolation weights at point `q` of the triangle
+/// `t`: `q`'s barycentric coordinates in the triangle's plane (in f64; they
+/// sum to 1). Any frame will do as long as `q` and `t` share it (explain
+/// uses the renderer's, relative to the eye).
 pub fn perspective_weights(q: Vec3, t: [Vec3; 3]) -> [f32; 3] {
     let [a, b, c] = t.map(Vec3::as_dvec3);
     let q = q.as_dvec3();
@@ -246,8 +266,12 @@ fn lighting(scene: &Scene, world: &World, g: &SampleGeometry) -> Result<Lighting
     let corners = match (scene.shading, g.corners) {
         (Shading::Gouraud, Some(c)) => c,
         _ => {
-            return Ok(Lighting::AtPoint(PointTerms::at(
-                scene, g.p, g.n, g.material,
+            return Ok(Lighting::AtPoint(PointTerms::from_eye(
+                scene,
+                g.p,
+                g.p_from_eye,
+                g.n,
+                g.material,
             )))
         }
     };
@@ -257,20 +281,27 @@ fn lighting(scene: &Scene, world: &World, g: &SampleGeometry) -> Result<Lighting
         message: "gouraud shading needs the world's vertex normals".into(),
     };
     let model = world.models.get(m as usize).ok_or_else(missing)?;
+    let eye = scene.camera.eye.as_dvec3();
     let mut positions = [Vec3::ZERO; 3];
+    let mut from_eye = [DVec3::ZERO; 3];
     let mut normals = [Vec3::ZERO; 3];
     for k in 0..3 {
         let c = corners[k] as usize;
         positions[k] = *model.corner_positions.get(c).ok_or_else(missing)?;
+        if c >= model.corner_vertex.len() {
+            return Err(missing());
+        }
+        // The renderer lights a gouraud vertex at its P - eye.
+        from_eye[k] = corner_from_eye(model, c, eye);
         let n = *model.corner_normals.get(c).ok_or_else(missing)?;
         // Two-sided lighting: a back-facing triangle's normals negated.
         normals[k] = if g.back { -n } else { n };
     }
-    let weights = perspective_weights(g.surface_point, positions);
+    let weights = perspective_weights(g.surface_from_eye, from_eye.map(DVec3::as_vec3));
     let vertices = [0, 1, 2].map(|k| VertexTerms {
         corner: corners[k],
         weight: weights[k],
-        terms: PointTerms::at(scene, positions[k], normals[k], g.material),
+        terms: PointTerms::from_eye(scene, positions[k], from_eye[k], normals[k], g.material),
     });
     let interpolated = vertices
         .iter()

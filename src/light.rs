@@ -8,8 +8,19 @@
 //! incident vector, which is `-R` here), `f_att = min(1, 1 / (c0 + c1 d + c2
 //! d^2))`, and the contract's edge cases: `f_att = 1` where the denominator is
 //! 0, no diffuse or specular from a light exactly at P, `0^0 = 1`.
+//!
+//! The shaders evaluate it relative to the eye: P arrives as `P - eye`
+//! (formed in f64 from the f64 world positions, interpolated in f32, small
+//! wherever the surface is near the eye), point lights are precomputed once
+//! a frame as `light - eye` in f64 ([`EyeLight`]), and `V = -(P - eye)`,
+//! `light - P = (light - eye) - (P - eye)`. Mathematically the same vectors;
+//! numerically a scene translated far from the origin (eye, lights and
+//! models together) lights as it does at the origin, where a world-space
+//! f32 P is only as fine as the f32 step at its distance from the origin
+//! (1 unit at 1e7). The rounding of P now scales with its distance from the
+//! eye instead.
 
-use glam::Vec3;
+use glam::{DVec3, Vec3};
 
 use crate::scene::{Light, LightKind, Material};
 
@@ -48,7 +59,7 @@ pub fn attenuation(c: [f32; 3], d: f32) -> f32 {
 /// `normalize(v)` in f64: a vector of any finite length (1e-30 or 1e30,
 /// whose squared length f32 cannot hold) gets its direction; zero stays
 /// zero. Returns the unit vector and the length.
-pub fn unit_and_length(v: glam::DVec3) -> (Vec3, f64) {
+pub fn unit_and_length(v: DVec3) -> (Vec3, f64) {
     let d = v.length();
     if d > 0.0 && d.is_finite() {
         #[allow(clippy::cast_possible_truncation)]
@@ -93,24 +104,73 @@ pub struct LightTerms {
     pub specular: Vec3,
 }
 
-/// The contribution of one light at point `p` with unit normal `n`, unit
-/// view vector `v`.
+/// A light as the shaders use it, relative to the eye (once a frame).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EyeLight {
+    /// Where the light comes from.
+    pub to: ToLight,
+    /// `Is`.
+    pub intensity: Vec3,
+    /// `c0, c1, c2`.
+    pub attenuation: [f32; 3],
+}
+
+/// An [`EyeLight`]'s position or direction.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ToLight {
+    /// A point light at `light - eye` (in f64, from the f32 scene values:
+    /// exact for any eye and light of ordinary magnitudes).
+    Point(DVec3),
+    /// A directional light's `L = -normalize(direction)`.
+    Directional(Vec3),
+}
+
+impl EyeLight {
+    /// `light` seen from `eye`.
+    pub fn new(light: &Light, eye: DVec3) -> EyeLight {
+        EyeLight {
+            to: match light.kind {
+                LightKind::Point(pos) => ToLight::Point(pos.as_dvec3() - eye),
+                LightKind::Directional(dir) => {
+                    ToLight::Directional(-unit_and_length(dir.as_dvec3()).0)
+                }
+            },
+            intensity: light.intensity,
+            attenuation: light.attenuation,
+        }
+    }
+}
+
+/// Every light of a scene seen from `eye`, in scene order.
+pub fn eye_lights(lights: &[Light], eye: DVec3) -> Vec<EyeLight> {
+    lights.iter().map(|l| EyeLight::new(l, eye)).collect()
+}
+
+/// `V = normalize(eye - P)` from `p = P - eye`: `normalize(-p)`, in f64.
+#[inline]
+pub fn view_vector(p: DVec3) -> Vec3 {
+    unit_and_length(-p).0
+}
+
+/// The contribution of one light at the point `p = P - eye` with unit
+/// normal `n`, unit view vector `v` (from [`view_vector`]).
 pub fn light_terms(
-    light: &Light,
-    p: Vec3,
+    light: &EyeLight,
+    p: DVec3,
     n: Vec3,
     v: Vec3,
     m: &Material,
     terms: Terms,
 ) -> LightTerms {
-    let (l, d, f_att) = match light.kind {
-        LightKind::Point(pos) => {
-            let (l, d) = unit_and_length(pos.as_dvec3() - p.as_dvec3());
+    let (l, d, f_att) = match light.to {
+        ToLight::Point(pos) => {
+            // light - P = (light - eye) - (P - eye).
+            let (l, d) = unit_and_length(pos - p);
             #[allow(clippy::cast_possible_truncation)]
             let d = d as f32;
             (l, d, attenuation(light.attenuation, d))
         }
-        LightKind::Directional(dir) => (-unit_and_length(dir.as_dvec3()).0, f32::INFINITY, 1.0),
+        ToLight::Directional(l) => (l, f32::INFINITY, 1.0),
     };
     let n_dot_l = n.dot(l);
     let r = reflect(l, n);
@@ -136,7 +196,30 @@ pub fn light_terms(
     }
 }
 
-/// `I` before clamping, at point `p` with unit normal `n`, seen from `eye`.
+/// `I` before clamping at the point `p = P - eye` with unit normal `n`,
+/// lit by `lights` (from [`eye_lights`] with the same eye): what every
+/// shader computes.
+#[inline]
+pub fn phong_from_eye(
+    p: DVec3,
+    n: Vec3,
+    m: &Material,
+    ambient: Vec3,
+    lights: &[EyeLight],
+    terms: Terms,
+) -> Vec3 {
+    let v = view_vector(p);
+    let mut i = ambient * m.ka;
+    for light in lights {
+        let t = light_terms(light, p, n, v, m, terms);
+        i += t.diffuse + t.specular;
+    }
+    i
+}
+
+/// `I` before clamping at world point `p` with unit normal `n`, seen from
+/// `eye`: the same numbers as [`phong_from_eye`] at `p - eye` (formed in
+/// f64), without a light list made first.
 pub fn phong(
     p: Vec3,
     n: Vec3,
@@ -146,10 +229,12 @@ pub fn phong(
     lights: &[Light],
     terms: Terms,
 ) -> Vec3 {
-    let v = unit_and_length(eye.as_dvec3() - p.as_dvec3()).0;
+    let eye = eye.as_dvec3();
+    let p = p.as_dvec3() - eye;
+    let v = view_vector(p);
     let mut i = ambient * m.ka;
     for light in lights {
-        let t = light_terms(light, p, n, v, m, terms);
+        let t = light_terms(&EyeLight::new(light, eye), p, n, v, m, terms);
         i += t.diffuse + t.specular;
     }
     i

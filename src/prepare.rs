@@ -30,6 +30,9 @@ pub struct WorldFace {
     pub unit_normal: Vec3,
     /// Mean of the polygon's vertices.
     pub centroid: Vec3,
+    /// The same in f64, from the f64 world positions (flat shading lights
+    /// `centroid64 - eye`, exact for a model far from the origin).
+    pub centroid64: DVec3,
     /// Index into [`WorldModel::materials`].
     pub material: u32,
 }
@@ -126,6 +129,7 @@ pub fn prepare_with(
             normal: normal.as_vec3(),
             unit_normal: if unit.is_finite() { unit } else { Vec3::ZERO },
             centroid: centroid.as_vec3(),
+            centroid64: centroid,
             material: poly.material,
         };
         let face_index = u32::try_from(f).unwrap_or(u32::MAX);

@@ -7,13 +7,13 @@
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::OnceLock;
 
-use glam::{DMat4, DVec4, Vec3};
+use glam::{DMat4, DVec3, DVec4, Vec3};
 use rayon::prelude::*;
 
 use crate::clip::{clip_triangle, ClipOutcome, ClipVertex, ClipVolume, ATTRS};
 use crate::error::{Result, Warning};
 use crate::frame::Frame;
-use crate::light::{clamp01, phong, to_u8, Terms};
+use crate::light::{clamp01, eye_lights, phong_from_eye, to_u8, EyeLight, Terms};
 use crate::mesh::Mesh;
 use crate::prepare::{prepare, FaceId, WorldModel};
 use crate::raster::fixed::SubPx;
@@ -293,11 +293,7 @@ fn render_inner(
     } else {
         Terms::ALL
     };
-    let ctx = ShadeContext {
-        scene,
-        world,
-        terms,
-    };
+    let ctx = ShadeContext::new(scene, world, terms);
     let mut stats = Stats::default();
     let set = build_setups(&ctx, &grid, &clip_from_world, options, &mut stats);
     let mut frame = Frame::new(scene.width, scene.height);
@@ -388,7 +384,8 @@ fn render_inner(
     (frame, stats, surfaces)
 }
 
-/// What every shader needs of the scene.
+/// What every shader needs of the scene. The lighting is evaluated
+/// relative to the eye (see [`crate::light`]): points arrive as `P - eye`.
 pub struct ShadeContext<'a> {
     /// The scene (camera, lights, ambient).
     pub scene: &'a Scene,
@@ -396,21 +393,38 @@ pub struct ShadeContext<'a> {
     pub world: &'a World,
     /// Terms that can be non-zero.
     pub terms: Terms,
+    /// The eye, in f64.
+    pub eye: DVec3,
+    /// The scene's lights seen from the eye (`light - eye` in f64).
+    pub lights: Vec<EyeLight>,
+}
+
+impl<'a> ShadeContext<'a> {
+    /// The context of one frame of `scene`.
+    pub fn new(scene: &'a Scene, world: &'a World, terms: Terms) -> ShadeContext<'a> {
+        let eye = scene.camera.eye.as_dvec3();
+        ShadeContext {
+            scene,
+            world,
+            terms,
+            eye,
+            lights: eye_lights(&scene.lights, eye),
+        }
+    }
 }
 
 impl ShadeContext<'_> {
-    /// Unclamped `I` at `p` with unit normal `n` and material `m`.
+    /// Unclamped `I` at world point `p` with unit normal `n` and material
+    /// `m`: [`ShadeContext::phong_from_eye`] at `p - eye` formed in f64.
     #[inline]
     pub fn phong(&self, p: Vec3, n: Vec3, m: &Material) -> Vec3 {
-        phong(
-            p,
-            n,
-            self.scene.camera.eye,
-            m,
-            self.scene.ambient,
-            &self.scene.lights,
-            self.terms,
-        )
+        self.phong_from_eye(p.as_dvec3() - self.eye, n, m)
+    }
+
+    /// Unclamped `I` at `p = P - eye` with unit normal `n` and material `m`.
+    #[inline]
+    pub fn phong_from_eye(&self, p: DVec3, n: Vec3, m: &Material) -> Vec3 {
+        phong_from_eye(p, n, m, self.scene.ambient, &self.lights, self.terms)
     }
 
     fn material(&self, d: Draw) -> &Material {
@@ -420,28 +434,39 @@ impl ShadeContext<'_> {
     }
 }
 
-/// The attributes a shading mode carries through clipping for one corner.
+/// `P - eye` of a corner of `model`, formed in f64 from the model's f64
+/// world position (what faceted and phong interpolate, gouraud lights).
+#[inline]
+pub fn corner_from_eye(model: &WorldModel, corner: usize, eye: DVec3) -> DVec3 {
+    model.positions64[model.corner_vertex[corner] as usize] - eye
+}
+
+/// The attributes a shading mode carries through clipping for one corner:
+/// faceted and phong the corner's `P - eye` (rounded to f32; small near the
+/// eye, wherever the model is), phong also its normal, gouraud its clamped
+/// colours (front and back) lit at `P - eye` in f64.
 fn corner_attrs(
     ctx: &ShadeContext<'_>,
     model: &WorldModel,
     corner: usize,
     face: u32,
 ) -> [f32; ATTRS] {
-    let p = model.corner_positions[corner];
+    let p = corner_from_eye(model, corner, ctx.eye);
+    let p32 = p.as_vec3();
     let mut a = [0.0f32; ATTRS];
     match ctx.scene.shading {
         Shading::Flat => {}
-        Shading::Faceted => a[..3].copy_from_slice(&p.to_array()),
+        Shading::Faceted => a[..3].copy_from_slice(&p32.to_array()),
         Shading::Phong => {
-            a[..3].copy_from_slice(&p.to_array());
+            a[..3].copy_from_slice(&p32.to_array());
             a[3..].copy_from_slice(&model.corner_normals[corner].to_array());
         }
         Shading::Gouraud => {
             let n = model.corner_normals[corner];
             let f = &model.faces[face as usize];
             let m = &model.materials[f.material as usize];
-            a[..3].copy_from_slice(&clamp01(ctx.phong(p, n, m)).to_array());
-            a[3..].copy_from_slice(&clamp01(ctx.phong(p, -n, m)).to_array());
+            a[..3].copy_from_slice(&clamp01(ctx.phong_from_eye(p, n, m)).to_array());
+            a[3..].copy_from_slice(&clamp01(ctx.phong_from_eye(p, -n, m)).to_array());
         }
     }
     a
@@ -881,11 +906,8 @@ impl<'a> FlatShader<'a> {
         let m = &self.s.ctx.world.models[d.model as usize];
         let f = &m.faces[d.face as usize];
         let n = if back { -f.unit_normal } else { f.unit_normal };
-        clamp01(
-            self.s
-                .ctx
-                .phong(f.centroid, n, &m.materials[f.material as usize]),
-        )
+        let ctx = self.s.ctx;
+        clamp01(ctx.phong_from_eye(f.centroid64 - ctx.eye, n, &m.materials[f.material as usize]))
     }
 
     fn colour_bytes(&self, d: Draw, back: bool) -> [u8; 3] {
@@ -960,7 +982,8 @@ impl Shader for FlatShader<'_> {
 }
 
 /// Faceted (`PHONG = false`: face normal) and Phong (`PHONG = true`:
-/// interpolated vertex normals): the model at the pixel's surface point.
+/// interpolated vertex normals): the model at the pixel's surface point,
+/// interpolated as `P - eye`.
 struct PixelShader<'a, const PHONG: bool> {
     s: Surfaces<'a>,
 }
@@ -985,7 +1008,7 @@ impl<const PHONG: bool> Shader for PixelShader<'_, PHONG> {
         if setup.back {
             n = -n;
         }
-        ctx.phong(p, n, ctx.material(d))
+        ctx.phong_from_eye(p.as_dvec3(), n, ctx.material(d))
     }
 }
 
@@ -1014,8 +1037,11 @@ pub struct SampleGeometry {
     pub surface: Surface,
     /// View depth `w` of the winner at the sample.
     pub depth: f32,
-    /// Where the lighting is evaluated (flat: the face centroid).
+    /// Where the lighting is evaluated (flat: the face centroid), in world
+    /// space (`eye + p_from_eye`, rounded to f32, but for flat).
     pub p: Vec3,
+    /// `P - eye`: the point the renderer lights, the same bits.
+    pub p_from_eye: DVec3,
     /// Its unit normal, after the two-sided negation.
     pub n: Vec3,
     /// The winner is clockwise on screen (its back faces the viewer), or
@@ -1026,8 +1052,11 @@ pub struct SampleGeometry {
     /// The world triangle (model, corner indices into the model's corner
     /// arrays) for mesh surfaces.
     pub corners: Option<(u32, [u32; 3])>,
-    /// The perspective-correct surface point (equal to `p` but for flat).
+    /// The perspective-correct surface point in world space (equal to `p`
+    /// but for flat).
     pub surface_point: Vec3,
+    /// The surface point as interpolated: `P - eye`, in f32.
+    pub surface_from_eye: Vec3,
     /// For a mesh surface under gouraud shading, the value the renderer's
     /// gouraud shader gives this sample: the clamped vertex colours
     /// interpolated through its own screen planes (the same bits).
@@ -1048,11 +1077,7 @@ pub fn sample_geometry(scene: &Scene, world: &World) -> Vec<Option<SampleGeometr
     };
     let grid = Grid::new(scene.width, scene.height, scene.samples);
     let clip_from_world = transform::clip_from_world(&scene.camera, scene.width, scene.height);
-    let ctx = ShadeContext {
-        scene: &layout,
-        world,
-        terms: Terms::ALL,
-    };
+    let ctx = ShadeContext::new(&layout, world, Terms::ALL);
     let mut stats = Stats::default();
     let set = build_setups(
         &ctx,
@@ -1070,11 +1095,7 @@ pub fn sample_geometry(scene: &Scene, world: &World) -> Vec<Option<SampleGeometr
     };
     // Gouraud: the renderer's own vertex-colour planes, for its exact value
     // (the setups are the same triangles in the same order in any layout).
-    let gouraud_ctx = ShadeContext {
-        scene,
-        world,
-        terms: Terms::ALL,
-    };
+    let gouraud_ctx = ShadeContext::new(scene, world, Terms::ALL);
     let gouraud_set = (scene.shading == Shading::Gouraud && world.vertex_normals).then(|| {
         build_setups(
             &gouraud_ctx,
@@ -1117,23 +1138,20 @@ pub fn sample_geometry(scene: &Scene, world: &World) -> Vec<Option<SampleGeometr
             let i = id as usize;
             if i >= n_setups {
                 let sp = &spheres[i - n_setups];
-                let hit = sp.hit(f64::from(px), f64::from(py))?;
-                let p = sp.rays.eye + sp.rays.dir(f64::from(px), f64::from(py)) * hit.t;
-                let n = (p - sp.center).normalize_or_zero();
+                let at = sp.lit_point(f64::from(px), f64::from(py))?;
+                let world_p = (ctx.eye + at.from_eye).as_vec3();
                 #[allow(clippy::cast_possible_truncation)]
                 return Some(SampleGeometry {
                     surface: Surface::Sphere(u32::try_from(i - n_setups).unwrap_or(u32::MAX)),
-                    depth: hit.t as f32,
-                    p: p.as_vec3(),
-                    n: if hit.inside {
-                        -n.as_vec3()
-                    } else {
-                        n.as_vec3()
-                    },
-                    back: hit.inside,
+                    depth: at.hit.t as f32,
+                    p: world_p,
+                    p_from_eye: at.from_eye,
+                    n: at.n,
+                    back: at.hit.inside,
                     material: sp.material,
                     corners: None,
-                    surface_point: p.as_vec3(),
+                    surface_point: world_p,
+                    surface_from_eye: at.from_eye.as_vec3(),
                     gouraud: None,
                 });
             }
@@ -1142,7 +1160,8 @@ pub fn sample_geometry(scene: &Scene, world: &World) -> Vec<Option<SampleGeometr
             let model = &world.models[d.model as usize];
             let face = &model.faces[d.face as usize];
             let inv_w = setup.inv_w.at(px, py);
-            let point = surfaces.attr3(setup, 0, px, py, inv_w);
+            let from_eye = surfaces.attr3(setup, 0, px, py, inv_w);
+            let point = (ctx.eye + from_eye.as_dvec3()).as_vec3();
             let mut n = face.unit_normal;
             if world.vertex_normals && matches!(scene.shading, Shading::Phong | Shading::Gouraud) {
                 let interpolated = surfaces.attr3(setup, 3, px, py, inv_w).normalize_or_zero();
@@ -1165,22 +1184,25 @@ pub fn sample_geometry(scene: &Scene, world: &World) -> Vec<Option<SampleGeometr
                 let k = if g_setup.back { 3 } else { 0 };
                 Some(g_surfaces.attr3(g_setup, k, px, py, g_setup.inv_w.at(px, py)))
             });
+            let flat = scene.shading == Shading::Flat;
             Some(SampleGeometry {
                 surface: Surface::Face(FaceId {
                     model: d.model,
                     face: d.face,
                 }),
                 depth: 1.0 / inv_w,
-                p: if scene.shading == Shading::Flat {
-                    face.centroid
+                p: if flat { face.centroid } else { point },
+                p_from_eye: if flat {
+                    face.centroid64 - ctx.eye
                 } else {
-                    point
+                    from_eye.as_dvec3()
                 },
                 n,
                 back: setup.back,
                 material: model.materials[face.material as usize],
                 corners: Some((d.model, tri.corners)),
                 surface_point: point,
+                surface_from_eye: from_eye,
                 gouraud,
             })
         })
@@ -1188,8 +1210,9 @@ pub fn sample_geometry(scene: &Scene, world: &World) -> Vec<Option<SampleGeometr
 }
 
 /// The world point the renderer interpolates (perspective-correctly, as
-/// faceted and phong shading do) at every sample of the grid, `None` where
-/// no triangle wins; for tests of the interpolation (spheres are left out).
+/// faceted and phong shading do, as `P - eye`, here with the eye added back
+/// in f64) at every sample of the grid, `None` where no triangle wins; for
+/// tests of the interpolation (spheres are left out).
 pub fn surface_points(scene: &Scene, world: &World) -> Vec<Option<Vec3>> {
     let mut meshes_only = scene.clone();
     meshes_only.spheres.clear();

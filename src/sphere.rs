@@ -2,7 +2,8 @@
 //! the inside lit with `N` negated): conservative screen bounds, then per
 //! sample the ray through the sample centre against the sphere, depth-tested
 //! against the meshes with the same strict test (spheres come after all
-//! models in the draw order, so a mesh wins an exact tie).
+//! models in the draw order, so a mesh wins an exact tie). The hit is lit
+//! at `P - eye = t * dir`, in f64, relative to the eye as the meshes are.
 
 use glam::{DVec3, Vec3};
 
@@ -88,7 +89,33 @@ pub struct Hit {
     pub inside: bool,
 }
 
+/// The point a sphere is lit at for one sample.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SpherePoint {
+    /// The visible hit.
+    pub hit: Hit,
+    /// `P - eye`: the ray's direction times the hit's depth.
+    pub from_eye: DVec3,
+    /// Unit `N = P - centre`, negated where the inside shows.
+    pub n: Vec3,
+}
+
 impl ScreenSphere {
+    /// Where the ray through pixel point (px, py) is lit, if it hits:
+    /// `P - eye` and `N = (eye - centre) + (P - eye)`, normalised, in f64
+    /// (the same for the sphere and its eye moved together).
+    pub fn lit_point(&self, px: f64, py: f64) -> Option<SpherePoint> {
+        let hit = self.hit(px, py)?;
+        let from_eye = self.rays.dir(px, py) * hit.t;
+        let n = ((self.rays.eye - self.center) + from_eye).normalize_or_zero();
+        let n = if hit.inside { -n } else { n };
+        Some(SpherePoint {
+            hit,
+            from_eye,
+            n: n.as_vec3(),
+        })
+    }
+
     /// The visible hit of the ray through pixel point (px, py), between the
     /// near and far planes.
     pub fn hit(&self, px: f64, py: f64) -> Option<Hit> {
@@ -278,13 +305,9 @@ impl<S: Shader> Shader for WithSpheres<'_, S> {
             return self.inner.shade(id, px, py);
         }
         let sp = &self.spheres[i - self.first_id];
-        let Some(hit) = sp.hit(f64::from(px), f64::from(py)) else {
+        let Some(at) = sp.lit_point(f64::from(px), f64::from(py)) else {
             return Vec3::ZERO;
         };
-        let p = sp.rays.eye + sp.rays.dir(f64::from(px), f64::from(py)) * hit.t;
-        let n = (p - sp.center).normalize_or_zero();
-        let n = if hit.inside { -n } else { n };
-        #[allow(clippy::cast_possible_truncation)]
-        self.ctx.phong(p.as_vec3(), n.as_vec3(), &sp.material)
+        self.ctx.phong_from_eye(at.from_eye, at.n, &sp.material)
     }
 }

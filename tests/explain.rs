@@ -478,6 +478,57 @@ fn explain_equals_the_render_on_a_grid_of_pixels_of_a_bundled_model() {
 }
 
 #[test]
+fn explain_equals_the_render_2_20_from_the_origin() {
+    // The torus scene with its camera, lights, model and sphere moved 2^20
+    // away: the renderer lights P - eye, and explain must show the same
+    // numbers (and gouraud's weights must still reproduce its planes).
+    let (_dir, base) = torus();
+    let o = glam::Vec3::splat(2f32.powi(20));
+    let mut far = base.clone();
+    far.scene.camera.eye += o;
+    far.scene.camera.target += o;
+    for light in &mut far.scene.lights {
+        if let scanline::scene::LightKind::Point(p) = &mut light.kind {
+            *p += o;
+        }
+    }
+    for m in &mut far.scene.models {
+        m.translate += o;
+    }
+    for s in &mut far.scene.spheres {
+        s.center += o;
+    }
+    for shading in Shading::ALL {
+        let loaded = with(&far, shading, 1);
+        let (scene, world) = (&loaded.scene, world_of(&loaded));
+        let frame = render_world(scene, &world, &Options::default()).0;
+        let mut winners = std::collections::HashSet::new();
+        for y in (3..scene.height).step_by(11) {
+            for x in (1..scene.width).step_by(13) {
+                let trace = explain_pixel(scene, &world, x, y).unwrap();
+                assert_weights_agree(&trace);
+                for s in &trace.sample_traces {
+                    winners.insert(match &s.surface {
+                        None => "background",
+                        Some(t) => match t.geometry.surface {
+                            Surface::Sphere(_) => "sphere",
+                            _ => "torus",
+                        },
+                    });
+                }
+                assert_eq!(
+                    trace.rgb,
+                    frame.pixel(x, y),
+                    "{} ({x}, {y})\n{trace}",
+                    shading.name()
+                );
+            }
+        }
+        assert_eq!(winners.len(), 3, "{winners:?}");
+    }
+}
+
+#[test]
 fn explain_pixel_outside_the_image_names_the_flag() {
     let (_dir, loaded) = quad("phong", 1, 5.0);
     let e = explain_pixel(&loaded.scene, &world_of(&loaded), 9, 0)

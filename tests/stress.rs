@@ -362,16 +362,85 @@ fn a_model_1e7_from_the_origin_renders_as_at_the_origin() {
 }
 
 #[test]
-#[ignore = "known, not fixed: per-pixel positions are interpolated in f32 world space"]
 fn per_pixel_lighting_1e7_from_the_origin_is_as_at_the_origin() {
-    // Faceted and Phong interpolate the world position of each pixel in
+    // Faceted and Phong interpolated the world position of each pixel in
     // f32; 1e7 from the origin its step is 1 unit, so P (and with it L and
-    // V) is off by up to half a unit: bytes differ by up to 53 levels.
-    // Interpolating P - eye (and lighting relative to the eye) would fix it.
+    // V) was off by up to half a unit: bytes differed by up to 53 levels.
+    // They interpolate P - eye (formed in f64) and light relative to the
+    // eye, where the far scene has the same numbers as the home one.
     for shading in [Shading::Faceted, Shading::Phong] {
         let home = render_checked(&cube_moved_by(Vec3::ZERO, shading));
         let far = render_checked(&cube_moved_by(Vec3::splat(1.0e7), shading));
         assert!(far.frame == home.frame, "{shading:?}: colours moved");
+    }
+}
+
+/// The bundled torus (fitted and turned, so its vertices lie on no f32
+/// grid), a point light with attenuation, a directional light and a sphere,
+/// all with the camera moved by `o`: a power of two, and every scene value
+/// a multiple of 1/8, so that 2^20 away (an f32 step of 1/8) the moved scene
+/// has exactly the home scene's f32 values.
+fn torus_moved_by(o: f32, shading: Shading) -> Loaded {
+    let v = |x: f32, y: f32, z: f32| Vec3::new(x, y, z) + Vec3::splat(o);
+    let mut s = scene(96, 72);
+    s.shading = shading;
+    s.camera = Camera {
+        eye: v(2.5, 1.5, 3.5),
+        target: v(0.0, -0.125, 0.0),
+        fov_y_deg: 40.0,
+        ..camera()
+    };
+    s.lights = vec![
+        point_light(v(4.0, 5.0, 6.0), [1.0, 0.25, 0.125]),
+        Light {
+            kind: LightKind::Directional(Vec3::new(-1.0, -0.5, -0.25)),
+            intensity: Vec3::new(0.25, 0.375, 0.5),
+            attenuation: [1.0, 0.0, 0.0],
+        },
+    ];
+    s.spheres = vec![scanline::scene::Sphere {
+        center: v(1.25, 0.0, 0.0),
+        radius: 0.375,
+        material: material(0.6, 0.6, 0.5, 24.0),
+    }];
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("models/torus.obj");
+    let mut spec = ModelSpec::new(&path);
+    spec.rotate_deg = Vec3::new(20.0, 35.0, 0.0);
+    spec.translate = v(0.0, 0.0, 0.0);
+    spec.crease_deg = 60.0;
+    let mesh = Mesh::load(&path, &spec.material).unwrap();
+    loaded(s, vec![(spec, mesh)])
+}
+
+#[test]
+fn a_real_model_and_a_sphere_2_20_from_the_origin_light_as_at_the_origin() {
+    // Lit relative to the eye, every mode (flat at its f64 centroid,
+    // gouraud at its f64 vertices, the sphere at t * dir) has the home
+    // scene's numbers but for the f64 rounding of the moved world positions
+    // (2^-32 at 2^20), which can move a P - eye by an f32 step now and then:
+    // at most a level here and there is allowed (none differs today). With
+    // world positions and centroids in f32 (a step of 1/8 here) 290 to 686
+    // of the 20736 bytes were off, by up to 3 levels (flat, gouraud) and 5
+    // (faceted, phong).
+    for shading in Shading::ALL {
+        let home = render_checked(&torus_moved_by(0.0, shading));
+        let far = render_checked(&torus_moved_by(2f32.powi(20), shading));
+        assert!(home.covered_count() > 1000, "{}", home.covered_count());
+        assert!(far.surfaces == home.surfaces, "{shading:?}: coverage moved");
+        let diffs: Vec<u8> = far
+            .frame
+            .rgb
+            .iter()
+            .zip(&home.frame.rgb)
+            .filter(|(a, b)| a != b)
+            .map(|(a, b)| a.abs_diff(*b))
+            .collect();
+        assert!(
+            diffs.iter().all(|&d| d <= 1) && diffs.len() * 1000 <= home.frame.rgb.len(),
+            "{shading:?}: {} bytes differ, by up to {:?}",
+            diffs.len(),
+            diffs.iter().max()
+        );
     }
 }
 
