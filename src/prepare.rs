@@ -188,6 +188,8 @@ fn turn(a: DVec3, b: DVec3, c: DVec3, n: DVec3) -> f64 {
 
 /// Whether `p` lies in or on triangle a, b, c (which turns `n`'s way).
 fn in_or_on(p: DVec3, a: DVec3, b: DVec3, c: DVec3, n: DVec3) -> bool {
+    #[cfg(test)]
+    tests::IN_OR_ON_CALLS.with(|calls| calls.set(calls.get() + 1));
     turn(a, b, p, n) >= 0.0 && turn(b, c, p, n) >= 0.0 && turn(c, a, p, n) >= 0.0
 }
 
@@ -197,61 +199,177 @@ fn in_or_on(p: DVec3, a: DVec3, b: DVec3, c: DVec3, n: DVec3) -> bool {
 /// polygon's plane, cutting each time the first ear in vertex order. A
 /// polygon with no ear (self-intersecting) cuts its first convex corner, or
 /// its first corner.
+///
+/// The answer is that of the plain tests (every vertex against every fan
+/// triangle, every remaining vertex against every candidate ear), each
+/// `turn` evaluated as written; only fewer of them are evaluated: the fan
+/// is usually proven empty from the angles around vertex 0 in linear time
+/// (`fan_provably_empty`), and ear clipping remembers what it learnt
+/// (O(n^2) in all, not O(n^3)).
 pub fn triangulate(pts: &[DVec3], n: DVec3) -> Vec<[u32; 3]> {
-    let count = u32::try_from(pts.len()).unwrap_or(0);
+    let count = pts.len();
+    let Ok(count32) = u32::try_from(count) else {
+        return Vec::new();
+    };
+    if count < 3 {
+        return Vec::new();
+    }
     if count == 3 {
         return vec![[0, 1, 2]];
     }
-    let fan_ok = (1..count - 1).all(|k| {
-        let (a, b, c) = (pts[0], pts[k as usize], pts[k as usize + 1]);
-        turn(a, b, c, n) > 0.0
-            && (0..count)
-                .filter(|&j| j != 0 && j != k && j != k + 1)
-                .all(|j| !in_or_on(pts[j as usize], a, b, c, n))
-    });
+    let fan_turns = (1..count - 1).all(|k| turn(pts[0], pts[k], pts[k + 1], n) > 0.0);
+    let fan_ok = fan_turns
+        && (fan_provably_empty(pts, n)
+            || (1..count - 1).all(|k| {
+                let (a, b, c) = (pts[0], pts[k], pts[k + 1]);
+                (1..count)
+                    .filter(|&j| j != k && j != k + 1)
+                    .all(|j| !in_or_on(pts[j], a, b, c, n))
+            }));
     if fan_ok {
-        return (1..count - 1).map(|k| [0, k, k + 1]).collect();
+        return (1..count32 - 1).map(|k| [0, k, k + 1]).collect();
     }
-    let mut remaining: Vec<u32> = (0..count).collect();
-    let mut out = Vec::with_capacity(pts.len() - 2);
-    while remaining.len() > 3 {
-        let m = remaining.len();
-        let corner = |i: usize| {
-            (
-                remaining[(i + m - 1) % m],
-                remaining[i],
-                remaining[(i + 1) % m],
-            )
-        };
-        let is_convex = |i: usize| {
-            let (a, b, c) = corner(i);
-            turn(pts[a as usize], pts[b as usize], pts[c as usize], n) > 0.0
-        };
-        let is_ear = |i: usize| {
-            let (a, b, c) = corner(i);
-            is_convex(i)
-                && remaining
-                    .iter()
-                    .filter(|&&j| j != a && j != b && j != c)
-                    .all(|&j| {
-                        !in_or_on(
-                            pts[j as usize],
-                            pts[a as usize],
-                            pts[b as usize],
-                            pts[c as usize],
-                            n,
-                        )
-                    })
-        };
-        let cut = (0..m)
-            .find(|&i| is_ear(i))
-            .or_else(|| (0..m).find(|&i| is_convex(i)))
-            .unwrap_or(0);
-        let (a, b, c) = corner(cut);
-        out.push([a, b, c]);
-        remaining.remove(cut);
+    ear_clip(pts, n)
+}
+
+/// Whether no vertex j (other than 0, k, k+1) can lie in or on fan triangle
+/// (0, k, k+1) by [`in_or_on`] as evaluated in f64, for any k, given that
+/// every fan triangle turns the polygon's way. `false` means "not proven":
+/// the caller then runs the plain O(n^2) test.
+///
+/// With `q_j = P_j - P_0` projected on the polygon's plane and `w_k` the
+/// angle from `q_k` to `q_{k+1}`: if every `w_k` is in (0, pi) and they sum
+/// to less than 2 pi, the directions of the `q_j` increase strictly around
+/// P_0 and never come round again, so every other vertex is outside the
+/// wedge of fan triangle k at P_0, at an angle of at least `margin` from
+/// it; then one of `turn(P_0, P_k, P_j)` and `turn(P_{k+1}, P_0, P_j)` (the
+/// two edges at P_0) is negative by at least `sin(margin)` times the
+/// lengths. `margin` is chosen so that this is far beyond their rounding
+/// errors (at most about 1.4e-15 of `|n| |u| |v|` for `(u x v) . n` with
+/// the differences `u`, `v` as [`turn`] forms them; the second edge's `v`
+/// is `q_j - q_{k+1}`, hence the ratio of the longest to the shortest
+/// `q_j`), and each computed angle's error (about 1e-15 times the square of
+/// how much longer a `q_j` is than its projection) is allowed for 1000
+/// times over. Magnitudes are kept far from overflow and underflow, where
+/// relative error bounds do not hold.
+fn fan_provably_empty(pts: &[DVec3], n: DVec3) -> bool {
+    let n_len = n.length();
+    let unit = n / n_len;
+    if !(n_len > 1e-100 && n_len < 1e100 && unit.is_finite()) {
+        return false;
     }
-    out.push([remaining[0], remaining[1], remaining[2]]);
+    let q: Vec<DVec3> = pts[1..].iter().map(|&p| p - pts[0]).collect();
+    // r: the most a q_j is longer than its projection; lo, hi: its lengths.
+    let (mut r, mut lo, mut hi) = (1.0_f64, f64::INFINITY, 0.0_f64);
+    for v in &q {
+        let len = v.length();
+        let flat = v.cross(unit).length();
+        if !(flat > 0.0 && len.is_finite()) {
+            return false;
+        }
+        r = r.max(len / flat);
+        lo = lo.min(len);
+        hi = hi.max(len);
+    }
+    if !(hi < 1e100 && n_len * hi * hi < 1e200 && n_len * lo * lo > 1e-200 * (1.0 + n_len)) {
+        return false;
+    }
+    let slack = 1e-12 * r * r;
+    let margin = 1e-11 * r * r * (1.0 + hi / lo);
+    let mut total = 0.0;
+    for w in q.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        let sin = a.cross(b).dot(unit);
+        let cos = a.dot(b) - a.dot(unit) * b.dot(unit);
+        let angle = sin.atan2(cos);
+        if !(angle > 2.0 * margin + slack && angle < std::f64::consts::PI - margin - slack) {
+            return false;
+        }
+        total += angle + slack;
+    }
+    total < std::f64::consts::TAU - margin
+}
+
+/// What ear clipping knows about a corner while its neighbours stay the
+/// same: the remaining vertices only ever shrink, so a reflex corner stays
+/// reflex, an ear stays an ear, and a corner blocked by a vertex stays
+/// blocked until that vertex is cut (the vertices before it, in index
+/// order, were tested and need not be again).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Corner {
+    /// Not tested since its neighbours last changed.
+    Unknown,
+    /// Does not turn the polygon's way.
+    Reflex,
+    /// Turns the polygon's way; this vertex lies in or on its triangle.
+    Blocked(usize),
+    /// Turns the polygon's way and no remaining vertex lies in or on it.
+    Ear,
+}
+
+/// Ear clipping in vertex order (see [`triangulate`]): the corners form a
+/// ring in index order, and each step cuts the first ear from the lowest
+/// remaining index, else the first convex corner, else the first corner.
+fn ear_clip(pts: &[DVec3], n: DVec3) -> Vec<[u32; 3]> {
+    let count = pts.len();
+    let mut next: Vec<usize> = (0..count).map(|i| (i + 1) % count).collect();
+    let mut prev: Vec<usize> = (0..count).map(|i| (i + count - 1) % count).collect();
+    let mut removed = vec![false; count];
+    let mut corners = vec![Corner::Unknown; count];
+    // The first remaining vertex in index order.
+    let mut head = 0;
+    let mut out = Vec::with_capacity(count - 2);
+    // Indices below `count`, which [`triangulate`] checked fits in u32.
+    let tri =
+        |a: usize, b: usize, c: usize| [a, b, c].map(|i| u32::try_from(i).unwrap_or(u32::MAX));
+    for left in (4..=count).rev() {
+        let mut first_convex = None;
+        let mut ear = None;
+        let mut v = head;
+        for _ in 0..left {
+            let (a, c) = (prev[v], next[v]);
+            let (pa, pv, pc) = (pts[a], pts[v], pts[c]);
+            // The first vertex from `from` on that blocks corner v.
+            let blocker = |from: usize| {
+                (from..count).find(|&j| {
+                    !removed[j] && j != a && j != v && j != c && in_or_on(pts[j], pa, pv, pc, n)
+                })
+            };
+            let state = match corners[v] {
+                Corner::Unknown if turn(pa, pv, pc, n) > 0.0 => {
+                    blocker(0).map_or(Corner::Ear, Corner::Blocked)
+                }
+                Corner::Unknown => Corner::Reflex,
+                Corner::Blocked(j) if removed[j] => {
+                    blocker(j + 1).map_or(Corner::Ear, Corner::Blocked)
+                }
+                known => known,
+            };
+            corners[v] = state;
+            match state {
+                Corner::Ear => {
+                    ear = Some(v);
+                    break;
+                }
+                Corner::Blocked(_) if first_convex.is_none() => first_convex = Some(v),
+                _ => {}
+            }
+            v = next[v];
+        }
+        let cut = ear.or(first_convex).unwrap_or(head);
+        let (a, c) = (prev[cut], next[cut]);
+        out.push(tri(a, cut, c));
+        removed[cut] = true;
+        next[a] = c;
+        prev[c] = a;
+        corners[a] = Corner::Unknown;
+        corners[c] = Corner::Unknown;
+        if cut == head {
+            head = c;
+        }
+    }
+    let (b, c) = (next[head], next[next[head]]);
+    out.push(tri(head, b, c));
     out
 }
 
@@ -452,6 +570,80 @@ fn is_closed_outward(corner_positions: &[Vec3], triangles: &[WorldTriangle]) -> 
 mod tests {
     use super::*;
 
+    thread_local! {
+        /// How many times this thread has called [`in_or_on`].
+        pub(super) static IN_OR_ON_CALLS: std::cell::Cell<u64> = const { std::cell::Cell::new(0) };
+    }
+
+    /// `triangulate(pts, n)` and the number of [`in_or_on`] tests it ran.
+    fn counted(pts: &[DVec3], n: DVec3) -> (Vec<[u32; 3]>, u64) {
+        let before = IN_OR_ON_CALLS.with(std::cell::Cell::get);
+        let tris = triangulate(pts, n);
+        (tris, IN_OR_ON_CALLS.with(std::cell::Cell::get) - before)
+    }
+
+    /// The triangulation as it was written before it was made fast (every
+    /// vertex against every fan triangle, every remaining vertex against
+    /// every candidate ear, from the first corner each time): the oracle
+    /// that the fast one must agree with, triangle for triangle.
+    fn plain_triangulate(pts: &[DVec3], n: DVec3) -> Vec<[u32; 3]> {
+        let count = u32::try_from(pts.len()).unwrap();
+        if count == 3 {
+            return vec![[0, 1, 2]];
+        }
+        let fan_ok = (1..count - 1).all(|k| {
+            let (a, b, c) = (pts[0], pts[k as usize], pts[k as usize + 1]);
+            turn(a, b, c, n) > 0.0
+                && (0..count)
+                    .filter(|&j| j != 0 && j != k && j != k + 1)
+                    .all(|j| !in_or_on(pts[j as usize], a, b, c, n))
+        });
+        if fan_ok {
+            return (1..count - 1).map(|k| [0, k, k + 1]).collect();
+        }
+        let mut remaining: Vec<u32> = (0..count).collect();
+        let mut out = Vec::with_capacity(pts.len() - 2);
+        while remaining.len() > 3 {
+            let m = remaining.len();
+            let corner = |i: usize| {
+                (
+                    remaining[(i + m - 1) % m],
+                    remaining[i],
+                    remaining[(i + 1) % m],
+                )
+            };
+            let is_convex = |i: usize| {
+                let (a, b, c) = corner(i);
+                turn(pts[a as usize], pts[b as usize], pts[c as usize], n) > 0.0
+            };
+            let is_ear = |i: usize| {
+                let (a, b, c) = corner(i);
+                is_convex(i)
+                    && remaining
+                        .iter()
+                        .filter(|&&j| j != a && j != b && j != c)
+                        .all(|&j| {
+                            !in_or_on(
+                                pts[j as usize],
+                                pts[a as usize],
+                                pts[b as usize],
+                                pts[c as usize],
+                                n,
+                            )
+                        })
+            };
+            let cut = (0..m)
+                .find(|&i| is_ear(i))
+                .or_else(|| (0..m).find(|&i| is_convex(i)))
+                .unwrap_or(0);
+            let (a, b, c) = corner(cut);
+            out.push([a, b, c]);
+            remaining.remove(cut);
+        }
+        out.push([remaining[0], remaining[1], remaining[2]]);
+        out
+    }
+
     fn d(x: f64, y: f64) -> DVec3 {
         DVec3::new(x, y, 0.0)
     }
@@ -610,6 +802,250 @@ mod tests {
         assert!(!prepare_with(&mirrored, 30.0, &mesh, false).closed_outward);
         let open = parse_obj("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
         assert!(!prepare_with(&DMat4::IDENTITY, 30.0, &open, false).closed_outward);
+    }
+
+    /// `n` points evenly on a circle of radius `r` about `centre`, from
+    /// angle `start`, counter-clockwise.
+    fn circle(n: usize, r: f64, start: f64, centre: DVec3) -> Vec<DVec3> {
+        (0..n)
+            .map(|i| {
+                let a = start + std::f64::consts::TAU * i as f64 / n as f64;
+                centre + DVec3::new(r * a.cos(), r * a.sin(), 0.0)
+            })
+            .collect()
+    }
+
+    /// A thin band: `k` vertices on a half circle counter-clockwise, then
+    /// `k - 1` back on a circle just inside it, each in the ear triangle of
+    /// an outer corner: every outer corner is blocked by an inner vertex
+    /// far along in index order (the case that made ear clipping cubic).
+    fn band(k: usize) -> Vec<DVec3> {
+        let step = std::f64::consts::PI / (k - 1) as f64;
+        let inner = 1.0 - step * step / 4.0;
+        let at = |r: f64, a: f64| DVec3::new(r * a.cos(), r * a.sin(), 0.0);
+        let mut pts: Vec<DVec3> = (0..k).map(|i| at(1.0, i as f64 * step)).collect();
+        pts.extend((0..k - 1).rev().map(|i| at(inner, (i as f64 + 0.5) * step)));
+        pts
+    }
+
+    #[test]
+    fn a_20000_vertex_convex_polygon_is_the_fan_without_testing_a_vertex() {
+        let pts = circle(20_000, 1.0, 0.0, DVec3::ZERO);
+        let (tris, tests) = counted(&pts, face_normal(&pts));
+        let fan: Vec<[u32; 3]> = (1..19_999).map(|k| [0, k, k + 1]).collect();
+        assert_eq!(tris, fan);
+        // Proven from the angles at vertex 0; the plain test ran 20000^2.
+        assert_eq!(tests, 0);
+    }
+
+    #[test]
+    fn ear_clipping_a_band_is_quadratic_and_cuts_the_same_ears() {
+        let pts = band(300);
+        let n = face_normal(&pts);
+        let (tris, tests) = counted(&pts, n);
+        assert_eq!(tris, plain_triangulate(&pts, n));
+        assert_eq!(tris.len(), pts.len() - 2);
+        // Each corner's triangle, between changes of its neighbours, is
+        // tested against each vertex at most once: at most 3 n^2 tests in
+        // all (the plain version runs about n^3 / 12).
+        let m = pts.len() as u64;
+        assert!(
+            tests <= 3 * m * m,
+            "{tests} in_or_on tests for {m} vertices"
+        );
+    }
+
+    /// A small deterministic generator (xorshift64*).
+    struct Rng(u64);
+
+    impl Rng {
+        fn next(&mut self) -> f64 {
+            self.0 ^= self.0 >> 12;
+            self.0 ^= self.0 << 25;
+            self.0 ^= self.0 >> 27;
+            (self.0.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64
+        }
+
+        fn below(&mut self, n: usize) -> usize {
+            ((self.next() * n as f64) as usize).min(n - 1)
+        }
+    }
+
+    /// Polygons of every kind the triangulation meets or could: convex,
+    /// star-shaped about vertex 0 (reflex or not), concave, spirals that
+    /// wind more than once, self-intersecting soups, with collinear runs,
+    /// repeated vertices, vertices a rounding error off a fan edge, bent
+    /// out of their plane, tiny, huge and far from the origin.
+    fn polygons() -> Vec<Vec<DVec3>> {
+        let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
+        let mut out = Vec::new();
+        for case in 0..6000 {
+            let n = 4 + rng.below(if case % 50 == 0 { 400 } else { 40 });
+            let kind = case % 13;
+            let mut pts: Vec<DVec3> = match kind {
+                // Convex, evenly or unevenly spaced.
+                0 | 1 => {
+                    let mut a: Vec<f64> =
+                        (0..n).map(|_| rng.next() * std::f64::consts::TAU).collect();
+                    if kind == 0 {
+                        a = (0..n)
+                            .map(|i| i as f64 / n as f64 * std::f64::consts::TAU)
+                            .collect();
+                    }
+                    a.sort_by(f64::total_cmp);
+                    a.iter()
+                        .map(|a| DVec3::new(a.cos(), a.sin(), 0.0))
+                        .collect()
+                }
+                // Star-shaped about the origin, random radii.
+                2 => (0..n)
+                    .map(|i| {
+                        let a = i as f64 / n as f64 * std::f64::consts::TAU;
+                        let r = 0.2 + rng.next();
+                        DVec3::new(r * a.cos(), r * a.sin(), 0.0)
+                    })
+                    .collect(),
+                // Star-shaped about vertex 0, which is reflex: angles from
+                // it spread over more than half a turn.
+                3 => {
+                    let spread = std::f64::consts::PI * (1.0 + rng.next() * 0.9);
+                    let mut pts = vec![DVec3::ZERO];
+                    pts.extend((1..n).map(|i| {
+                        let a = -spread / 2.0 + spread * i as f64 / n as f64;
+                        let r = 0.5 + rng.next();
+                        DVec3::new(r * a.cos(), r * a.sin(), 0.0)
+                    }));
+                    pts
+                }
+                // A spiral about vertex 0 winding past a full turn.
+                4 => {
+                    let turns = 0.8 + rng.next() * 1.5;
+                    let mut pts = vec![DVec3::ZERO];
+                    pts.extend((1..n).map(|i| {
+                        let t = i as f64 / n as f64;
+                        let a = t * turns * std::f64::consts::TAU;
+                        DVec3::new((0.3 + t) * a.cos(), (0.3 + t) * a.sin(), 0.0)
+                    }));
+                    pts
+                }
+                // A soup: self-intersecting.
+                5 => (0..n)
+                    .map(|_| DVec3::new(rng.next(), rng.next(), 0.0))
+                    .collect(),
+                // Convex with collinear runs and repeated vertices.
+                6 => {
+                    let mut pts = circle(n.max(6) / 2, 1.0, rng.next(), DVec3::ZERO);
+                    let m = pts.len();
+                    for _ in 0..3 {
+                        let i = rng.below(m);
+                        let (p, q) = (pts[i], pts[(i + 1) % m]);
+                        if rng.next() < 0.5 {
+                            pts.insert(i + 1, p.lerp(q, rng.next()));
+                        } else {
+                            pts.insert(i + 1, p);
+                        }
+                    }
+                    pts
+                }
+                // Convex, one vertex put on (or a rounding error off) the
+                // line through vertex 0 and another vertex, or onto vertex 0.
+                7 => {
+                    let mut pts = circle(n, 1.0, rng.next(), DVec3::ZERO);
+                    let (i, k) = (1 + rng.below(n - 1), 1 + rng.below(n - 1));
+                    let t = rng.next();
+                    let on = pts[0].lerp(pts[k], t);
+                    let nudge = (rng.next() - 0.5) * 4e-16 * (rng.below(3) as f64);
+                    pts[i] = if rng.next() < 0.1 {
+                        pts[0]
+                    } else {
+                        on + DVec3::new(nudge, -nudge, 0.0)
+                    };
+                    pts
+                }
+                // Convex, vertex k + 1 turned about vertex 0 to a hair
+                // (either way) from the direction of vertex k: fan
+                // triangle k nearly flat, its sign a matter of rounding.
+                8 => {
+                    let mut pts = circle(n, 1.0, rng.next(), DVec3::ZERO);
+                    let k = 1 + rng.below(n - 2);
+                    let hair = (rng.next() - 0.5) * 10f64.powi(-(11 + rng.below(7) as i32));
+                    let d = (pts[k] - pts[0]) * (0.3 + 1.4 * rng.next());
+                    let (s, c) = hair.sin_cos();
+                    pts[k + 1] = pts[0] + DVec3::new(c * d.x - s * d.y, s * d.x + c * d.y, 0.0);
+                    pts
+                }
+                // The band, and a comb: concave, many blocked corners.
+                12 => band(n / 2 + 2),
+                9 => {
+                    let teeth = n / 4 + 1;
+                    let mut pts = Vec::new();
+                    for t in 0..teeth {
+                        let x = 2.0 * t as f64;
+                        pts.extend([
+                            DVec3::new(x, 1.0, 0.0),
+                            DVec3::new(x + 1.0, 1.0, 0.0),
+                            DVec3::new(x + 1.0, 10.0, 0.0),
+                            DVec3::new(x + 2.0, 10.0, 0.0),
+                        ]);
+                    }
+                    pts.push(DVec3::new(2.0 * teeth as f64, 0.0, 0.0));
+                    pts.push(DVec3::ZERO);
+                    pts.reverse();
+                    pts
+                }
+                // Nearly degenerate: a convex polygon squashed flat, or
+                // with a vertex a hair from vertex 0.
+                10 => {
+                    let mut pts = circle(n, 1.0, rng.next(), DVec3::ZERO);
+                    if rng.next() < 0.5 {
+                        let squash = 10f64.powi(-(rng.below(16) as i32));
+                        pts.iter_mut().for_each(|p| p.y *= squash);
+                    } else {
+                        pts[1] = pts[0] + (pts[1] - pts[0]) * 10f64.powi(-(rng.below(17) as i32));
+                    }
+                    pts
+                }
+                // Convex, jittered.
+                _ => circle(n, 1.0, rng.next(), DVec3::ZERO)
+                    .into_iter()
+                    .map(|p| p + DVec3::new(rng.next(), rng.next(), 0.0) * 0.05)
+                    .collect(),
+            };
+            // Out of the plane, turned in space, scaled, moved.
+            let bend = [0.0, 0.0, 1e-6, 0.3][rng.below(4)];
+            pts.iter_mut()
+                .for_each(|p| p.z += bend * (rng.next() - 0.5));
+            let turn_by = glam::DQuat::from_euler(
+                glam::EulerRot::XYZ,
+                rng.next() * 6.0,
+                rng.next() * 6.0,
+                rng.next() * 6.0,
+            );
+            let scale = [1.0, 1e-30, 1e-150, 1e30, 1e150][rng.below(5)];
+            let offset = DVec3::splat([0.0, 0.0, 1e6, 1e12][rng.below(4)]);
+            let keep_flat = rng.next() < 0.3;
+            for p in &mut pts {
+                let q = if keep_flat { *p } else { turn_by * *p };
+                *p = q * scale + offset;
+            }
+            out.push(pts);
+        }
+        out
+    }
+
+    #[test]
+    fn triangulation_agrees_with_the_plain_tests_triangle_for_triangle() {
+        let mut fans = 0;
+        for (i, pts) in polygons().iter().enumerate() {
+            let newell = face_normal(pts);
+            for n in [newell, -newell, DVec3::ZERO, newell * 1e-200] {
+                let want = plain_triangulate(pts, n);
+                fans += usize::from(want.iter().all(|t| t[0] == 0) && n == newell);
+                assert_eq!(triangulate(pts, n), want, "polygon {i}, n = {n}: {pts:?}");
+            }
+        }
+        // Both paths are exercised.
+        assert!(fans > 1000 && fans < 5000, "{fans} fans");
     }
 
     #[test]
