@@ -16,6 +16,11 @@ use crate::scene::{Cull, Scene, Shading, MAX_SAMPLES, MAX_SIZE};
 pub const DEFAULT_MODEL_OBJ: &str = include_str!("../models/default.obj");
 /// Its name, for messages.
 pub const DEFAULT_MODEL_NAME: &str = "models/default.obj";
+/// The most worker threads `--threads` takes (0 is all cores): more than
+/// a frame's bands can keep busy, and far below the thousands of rayon
+/// workers that fight over the cores (`--threads 3000` took 13 to 43 s a
+/// frame on two cores).
+pub const MAX_THREADS: u64 = 256;
 
 /// Why the command failed.
 #[derive(Debug)]
@@ -147,8 +152,8 @@ pub enum Command {
         /// Settings that override the scene.
         #[command(flatten)]
         overrides: Overrides,
-        /// Worker threads (default: all cores).
-        #[arg(long, default_value_t = 0)]
+        /// Worker threads, at most 256 (default 0: all cores).
+        #[arg(long, default_value_t = 0, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(0..=MAX_THREADS))]
         threads: usize,
         /// Print frame counters after rendering.
         #[arg(long)]
@@ -186,8 +191,8 @@ pub enum Command {
         /// Frames to time (after 2 warm-up frames).
         #[arg(long, default_value_t = 20, value_parser = clap::value_parser!(u32).range(1..=100_000))]
         frames: u32,
-        /// Worker threads (default: all cores).
-        #[arg(long, default_value_t = 0)]
+        /// Worker threads, at most 256 (default 0: all cores).
+        #[arg(long, default_value_t = 0, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(0..=MAX_THREADS))]
         threads: usize,
         /// Print one JSON object instead of text.
         #[arg(long)]

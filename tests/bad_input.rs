@@ -867,6 +867,11 @@ fn flag_cases() -> Vec<Case> {
             "invalid value 'many' for '--threads <THREADS>'",
         ),
         flag_case(
+            "--threads above 256",
+            vec!["m.obj", "--threads", "257"],
+            "invalid value '257' for '--threads <THREADS>': 257 is not in 0..=256",
+        ),
+        flag_case(
             "unknown flag",
             vec!["m.obj", "--bogus"],
             "unexpected argument '--bogus'",

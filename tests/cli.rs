@@ -172,6 +172,43 @@ fn every_error_path_names_what_is_wrong_with_the_right_exit_code() {
 }
 
 #[test]
+fn threads_above_256_is_a_usage_error_naming_the_flag() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let cube = models("cube.obj");
+    for command in ["render", "bench"] {
+        for threads in ["257", "3000", "18446744073709551615"] {
+            let o = run(d, &[command, &cube, "--threads", threads]);
+            let err = stderr(&o);
+            assert_eq!(o.status.code(), Some(2), "{command} {threads}: {err}");
+            assert!(
+                err.contains(&format!(
+                    "invalid value '{threads}' for '--threads <THREADS>'"
+                )) && err.contains("0..=256"),
+                "{command} {threads}: {err}"
+            );
+        }
+    }
+    // The bounds themselves are accepted: 0 (all cores, the default) and 256.
+    for threads in ["0", "256"] {
+        let o = run(
+            d,
+            &[
+                "render",
+                &cube,
+                "--threads",
+                threads,
+                "--width",
+                "16",
+                "--height",
+                "12",
+            ],
+        );
+        assert_eq!(o.status.code(), Some(0), "{threads}: {}", stderr(&o));
+    }
+}
+
+#[test]
 fn help_and_version_exit_zero() {
     let dir = tempfile::tempdir().unwrap();
     for args in [&["--help"][..], &["--version"], &["render", "--help"]] {
