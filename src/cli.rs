@@ -152,7 +152,8 @@ pub enum Command {
         /// Settings that override the scene.
         #[command(flatten)]
         overrides: Overrides,
-        /// Worker threads, at most 256 (default 0: all cores).
+        /// Worker threads (also of --reference), at most 256 (default 0:
+        /// all cores).
         #[arg(long, default_value_t = 0, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(0..=MAX_THREADS))]
         threads: usize,
         /// Print frame counters after rendering.
@@ -279,7 +280,7 @@ where
             crate::explain::check_light(&loaded.scene, light)?;
             let output = output.unwrap_or_else(|| default_output(&input));
             if reference {
-                render_reference_to(&loaded, &output)?;
+                render_reference_to(&loaded, &output, threads)?;
             } else {
                 render_to(&loaded, &output, threads, stats)?;
             }
@@ -568,14 +569,24 @@ pub fn bench(loaded: &Loaded, frames: u32, threads: usize) -> BenchReport {
     }
 }
 
-/// `render --reference`: the exact reference renderer, to PNG.
-fn render_reference_to(loaded: &Loaded, output: &Path) -> Result<(), Error> {
+/// `render --reference`: the exact reference renderer on `threads` workers
+/// (0: all cores), to PNG; the message says how many rendered it.
+fn render_reference_to(loaded: &Loaded, output: &Path, threads: usize) -> Result<(), Error> {
     let start = Instant::now();
-    let image = crate::reference::render_image(&loaded.scene, &loaded.meshes);
+    let (image, used) = crate::reference::on_threads(threads, || {
+        (
+            crate::reference::render_image(&loaded.scene, &loaded.meshes),
+            rayon::current_num_threads(),
+        )
+    });
     let frame = crate::frame::Frame {
         width: image.width,
         height: image.height,
         rgb: image.rgb,
     };
-    write_and_say(&frame, output, loaded, ", reference", start.elapsed())
+    let what = format!(
+        ", reference on {used} thread{}",
+        if used == 1 { "" } else { "s" }
+    );
+    write_and_say(&frame, output, loaded, &what, start.elapsed())
 }

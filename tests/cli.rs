@@ -209,6 +209,44 @@ fn threads_above_256_is_a_usage_error_naming_the_flag() {
 }
 
 #[test]
+fn the_reference_renders_on_the_threads_asked_for_and_the_same_bytes() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let mut pngs = Vec::new();
+    for (threads, says) in [
+        ("1", "reference on 1 thread,"),
+        ("2", "reference on 2 threads,"),
+    ] {
+        let out = format!("ref{threads}.png");
+        let o = run(
+            d,
+            &[
+                "render",
+                &models("torus.obj"),
+                "--reference",
+                "--threads",
+                threads,
+                "--shading",
+                "phong",
+                "--width",
+                "40",
+                "--height",
+                "30",
+                "-o",
+                &out,
+            ],
+        );
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(0), "{err}");
+        assert!(err.contains(says), "{threads}: {err}");
+        pngs.push(std::fs::read(d.join(&out)).unwrap());
+    }
+    assert_eq!(pngs[0], pngs[1], "the PNG files differ");
+    let frame = scanline::output::read_png(&d.join("ref1.png")).unwrap();
+    assert!(frame.rgb.iter().any(|&b| b > 0));
+}
+
+#[test]
 fn help_and_version_exit_zero() {
     let dir = tempfile::tempdir().unwrap();
     for args in [&["--help"][..], &["--version"], &["render", "--help"]] {

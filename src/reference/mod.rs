@@ -115,6 +115,26 @@ pub fn render_image(scene: &Scene, meshes: &[Mesh]) -> ReferenceImage {
     render_inner(scene, meshes, false)
 }
 
+/// Runs `f` (a render, say) in a rayon pool of `threads` workers, so that
+/// the rows it renders in parallel use that many; 0, or a pool that cannot
+/// be made, runs it in the current pool (the global one: all cores). Rows
+/// are independent and collected in order, so the image is the same for
+/// any number. The reference's own pool, not the fast renderer's.
+pub fn on_threads<R: Send>(threads: usize, f: impl FnOnce() -> R + Send) -> R {
+    let pool = (threads != 0)
+        .then(|| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .ok()
+        })
+        .flatten();
+    match pool {
+        Some(pool) => pool.install(f),
+        None => f(),
+    }
+}
+
 /// One triangle of a face's triangulation, in world space, with what
 /// shading needs at its corners.
 #[derive(Debug, Clone)]

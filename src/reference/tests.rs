@@ -240,3 +240,29 @@ fn a_shared_edge_through_sample_centres_is_covered_once() {
     }
     assert!(on_diagonal > 100, "{on_diagonal} samples on the diagonal");
 }
+
+#[test]
+fn threads_set_the_pool_size_and_change_no_byte() {
+    // The rows run in a pool of the asked size (0: the current pool).
+    assert_eq!(on_threads(1, rayon::current_num_threads), 1);
+    assert_eq!(on_threads(3, rayon::current_num_threads), 3);
+    assert_eq!(
+        on_threads(0, rayon::current_num_threads),
+        rayon::current_num_threads()
+    );
+    // A quad and a sphere, phong, 2 x 2 samples: every byte, intensity and
+    // sample record the same on 1 and on 2 threads.
+    let mut scene = quad_scene(Shading::Phong, Vec3::new(0.5, 0.8, 4.0));
+    scene.samples = 2;
+    scene.spheres.push(Sphere {
+        center: Vec3::new(0.3, 0.2, 0.4),
+        radius: 0.5,
+        material: Material::MODEL_DEFAULT,
+    });
+    let meshes = [mesh(QUAD, &scene)];
+    let one = on_threads(1, || render(&scene, &meshes));
+    let two = on_threads(2, || render(&scene, &meshes));
+    assert!(one.rgb.iter().any(|&b| b > 0));
+    assert_eq!(one.rgb, two.rgb);
+    assert_eq!(one, two);
+}
