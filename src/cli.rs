@@ -16,6 +16,11 @@ use crate::scene::{Cull, Scene, Shading, MAX_SAMPLES, MAX_SIZE};
 pub const DEFAULT_MODEL_OBJ: &str = include_str!("../models/default.obj");
 /// Its name, for messages.
 pub const DEFAULT_MODEL_NAME: &str = "models/default.obj";
+/// The most worker threads `--threads` takes (0 is all cores): more than
+/// a frame's bands can keep busy, and far below the thousands of rayon
+/// workers that fight over the cores (`--threads 3000` took 13 to 43 s a
+/// frame on two cores).
+pub const MAX_THREADS: u64 = 256;
 
 /// Why the command failed.
 #[derive(Debug)]
@@ -147,8 +152,9 @@ pub enum Command {
         /// Settings that override the scene.
         #[command(flatten)]
         overrides: Overrides,
-        /// Worker threads (default: all cores).
-        #[arg(long, default_value_t = 0)]
+        /// Worker threads (also of --reference), at most 256 (default 0:
+        /// all cores).
+        #[arg(long, default_value_t = 0, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(0..=MAX_THREADS))]
         threads: usize,
         /// Print frame counters after rendering.
         #[arg(long)]
@@ -186,8 +192,8 @@ pub enum Command {
         /// Frames to time (after 2 warm-up frames).
         #[arg(long, default_value_t = 20, value_parser = clap::value_parser!(u32).range(1..=100_000))]
         frames: u32,
-        /// Worker threads (default: all cores).
-        #[arg(long, default_value_t = 0)]
+        /// Worker threads, at most 256 (default 0: all cores).
+        #[arg(long, default_value_t = 0, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(0..=MAX_THREADS))]
         threads: usize,
         /// Print one JSON object instead of text.
         #[arg(long)]
@@ -274,7 +280,7 @@ where
             crate::explain::check_light(&loaded.scene, light)?;
             let output = output.unwrap_or_else(|| default_output(&input));
             if reference {
-                render_reference_to(&loaded, &output)?;
+                render_reference_to(&loaded, &output, threads)?;
             } else {
                 render_to(&loaded, &output, threads, stats)?;
             }
@@ -565,14 +571,24 @@ pub fn bench(loaded: &Loaded, frames: u32, threads: usize) -> BenchReport {
     }
 }
 
-/// `render --reference`: the exact reference renderer, to PNG.
-fn render_reference_to(loaded: &Loaded, output: &Path) -> Result<(), Error> {
+/// `render --reference`: the exact reference renderer on `threads` workers
+/// (0: all cores), to PNG; the message says how many rendered it.
+fn render_reference_to(loaded: &Loaded, output: &Path, threads: usize) -> Result<(), Error> {
     let start = Instant::now();
-    let image = crate::reference::render_image(&loaded.scene, &loaded.meshes);
+    let (image, used) = crate::reference::on_threads(threads, || {
+        (
+            crate::reference::render_image(&loaded.scene, &loaded.meshes),
+            rayon::current_num_threads(),
+        )
+    });
     let frame = crate::frame::Frame {
         width: image.width,
         height: image.height,
         rgb: image.rgb,
     };
-    write_and_say(&frame, output, loaded, ", reference", start.elapsed())
+    let what = format!(
+        ", reference on {used} thread{}",
+        if used == 1 { "" } else { "s" }
+    );
+    write_and_say(&frame, output, loaded, &what, start.elapsed())
 }
