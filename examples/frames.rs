@@ -20,17 +20,35 @@ fn main() {
     let world = World::new(&loaded, true);
     let mut r = Renderer::new(threads);
     let mut times = Vec::new();
+    let mut frame = scanline::frame::Frame::new(0, 0);
+    r.render_into(&loaded.scene, &world, &Options::default(), &mut frame);
+    let cpu0 = cpu_seconds();
     for _ in 0..n {
         let t = std::time::Instant::now();
-        let (f, _) = r.render(&loaded.scene, &world, &Options::default());
+        r.render_into(&loaded.scene, &world, &Options::default(), &mut frame);
         times.push(t.elapsed().as_secs_f64() * 1e3);
-        std::hint::black_box(f);
+        std::hint::black_box(&frame);
     }
+    let cpu = cpu_seconds() - cpu0;
     times.sort_by(f64::total_cmp);
     println!(
-        "min {:.2} ms, median {:.2} ms, max {:.2} ms",
+        "min {:.2} ms, median {:.2} ms, max {:.2} ms, cpu {:.2} ms/frame",
         times[0],
         times[n / 2],
-        times[n - 1]
+        times[n - 1],
+        cpu * 1e3 / n as f64
     );
+}
+
+/// User + system CPU time of the whole process (all threads), from
+/// /proc/self/stat (clock ticks of 1/100 s), or 0 where that is missing:
+/// less disturbed by other processes on a loaded machine than wall time.
+fn cpu_seconds() -> f64 {
+    let Ok(stat) = std::fs::read_to_string("/proc/self/stat") else {
+        return 0.0;
+    };
+    let after = stat.rsplit(')').next().unwrap_or("");
+    let f: Vec<&str> = after.split_whitespace().collect();
+    let ticks: f64 = f[11].parse::<f64>().unwrap_or(0.0) + f[12].parse::<f64>().unwrap_or(0.0);
+    ticks / 100.0
 }
