@@ -21,11 +21,15 @@ fn main() {
     let mut r = Renderer::new(threads);
     let mut times = Vec::new();
     let mut frame = scanline::frame::Frame::new(0, 0);
-    r.render_into(&loaded.scene, &world, &Options::default(), &mut frame);
+    let options = Options {
+        lazy_flat: std::env::var_os("FRAMES_EAGER").is_none(),
+        ..Options::default()
+    };
+    r.render_into(&loaded.scene, &world, &options, &mut frame);
     let cpu0 = cpu_seconds();
     for _ in 0..n {
         let t = std::time::Instant::now();
-        r.render_into(&loaded.scene, &world, &Options::default(), &mut frame);
+        r.render_into(&loaded.scene, &world, &options, &mut frame);
         times.push(t.elapsed().as_secs_f64() * 1e3);
         std::hint::black_box(&frame);
     }

@@ -13,7 +13,7 @@ use rayon::prelude::*;
 use crate::clip::{clip_triangle, ClipOutcome, ClipVertex, ClipVolume, ATTRS};
 use crate::error::{Result, Warning};
 use crate::frame::Frame;
-use crate::light::{clamp01, eye_lights, phong_from_eye, to_u8, EyeLight, Terms};
+use crate::light::{clamp01, phong_from_eye, to_u8, EyeLight, Terms};
 use crate::mesh::Mesh;
 use crate::prepare::{prepare, FaceId, WorldModel};
 use crate::raster::fixed::SubPx;
@@ -323,6 +323,12 @@ struct Scratch {
     bands: Vec<std::sync::Mutex<Band>>,
     /// Flat colours, per face slot and side.
     flat: Vec<std::sync::atomic::AtomicU32>,
+    /// Supersampled flat colours, per face slot and side.
+    flat_floats: Vec<OnceLock<Vec3>>,
+    /// The lights seen from the eye.
+    lights: Vec<EyeLight>,
+    /// Per model, what its chunks need.
+    model_frames: Vec<ModelFrame>,
 }
 
 impl Renderer {
@@ -407,7 +413,7 @@ fn render_inner(
     } else {
         Terms::ALL
     };
-    let ctx = ShadeContext::new(scene, world, terms);
+    let ctx = ShadeContext::reusing(scene, world, terms, std::mem::take(&mut scratch.lights));
     let mut stats = Stats::default();
     let rows_per_band = band_rows(scene, options);
     let band_sample_rows = i64::from(rows_per_band) * i64::from(scene.samples);
@@ -429,7 +435,11 @@ fn render_inner(
         scratch.bands.resize_with(threads, Default::default);
     }
     let Scratch {
-        set, bands, flat, ..
+        set,
+        bands,
+        flat,
+        flat_floats,
+        ..
     } = scratch;
     let set = &*set;
     let base = Surfaces { set, ctx: &ctx };
@@ -456,7 +466,12 @@ fn render_inner(
             for cell in flat.iter_mut() {
                 *cell.get_mut() = 0;
             }
-            let shader = FlatShader::new(base, &flat[..slots * 2], scene.samples);
+            let n_floats = if scene.samples > 1 { slots * 2 } else { 0 };
+            flat_floats.resize_with(n_floats, OnceLock::new);
+            for cell in flat_floats.iter_mut() {
+                cell.take();
+            }
+            let shader = FlatShader::new(base, &flat[..slots * 2], &flat_floats[..n_floats]);
             if !options.lazy_flat {
                 shader.precompute_all();
             }
@@ -501,6 +516,7 @@ fn render_inner(
             ids.iter().map(|&id| surface_of(set, end, id)).collect()
         }
     };
+    scratch.lights = ctx.lights;
     (stats, surfaces)
 }
 
@@ -538,13 +554,26 @@ pub struct ShadeContext<'a> {
 impl<'a> ShadeContext<'a> {
     /// The context of one frame of `scene`.
     pub fn new(scene: &'a Scene, world: &'a World, terms: Terms) -> ShadeContext<'a> {
+        ShadeContext::reusing(scene, world, terms, Vec::new())
+    }
+
+    /// [`ShadeContext::new`] keeping the eye lights in `lights` (a buffer
+    /// of an earlier frame, so that a frame need not allocate).
+    pub fn reusing(
+        scene: &'a Scene,
+        world: &'a World,
+        terms: Terms,
+        mut lights: Vec<EyeLight>,
+    ) -> ShadeContext<'a> {
         let eye = scene.camera.eye.as_dvec3();
+        lights.clear();
+        lights.extend(scene.lights.iter().map(|l| EyeLight::new(l, eye)));
         ShadeContext {
             scene,
             world,
             terms,
             eye,
-            lights: eye_lights(&scene.lights, eye),
+            lights,
         }
     }
 }
@@ -652,7 +681,8 @@ fn build_setups(
         height: f64::from(scene.height),
     };
     let models = &ctx.world.models;
-    let mut frames = Vec::with_capacity(models.len());
+    let mut frames = std::mem::take(&mut scratch.model_frames);
+    frames.clear();
     let (mut slot_base, mut vert_base, mut tri_base) = (0u32, 0usize, 0usize);
     for model in models {
         let cull_back = match scene.cull {
@@ -724,6 +754,7 @@ fn build_setups(
         stats.rejected += c.stats.rejected;
         stats.drawn += c.stats.drawn;
     }
+    scratch.model_frames = frames;
 }
 
 /// One vertex for one frame: outcode and, inside every plane, its snapped
@@ -1145,22 +1176,23 @@ struct FlatShader<'a> {
     s: Surfaces<'a>,
     /// `0x01RRGGBB` once computed, 0 before; per face slot and side.
     bytes: &'a [std::sync::atomic::AtomicU32],
-    /// Clamped colours, only when supersampling.
-    floats: Vec<OnceLock<Vec3>>,
+    /// Clamped colours, only when supersampling (else empty).
+    floats: &'a [OnceLock<Vec3>],
     computed: AtomicU64,
 }
 
 impl<'a> FlatShader<'a> {
-    /// `bytes` holds two zeroed cells per face slot.
-    fn new(s: Surfaces<'a>, bytes: &'a [std::sync::atomic::AtomicU32], samples: u32) -> Self {
+    /// `bytes` holds two zeroed cells per face slot, `floats` as many empty
+    /// cells when supersampling, else none.
+    fn new(
+        s: Surfaces<'a>,
+        bytes: &'a [std::sync::atomic::AtomicU32],
+        floats: &'a [OnceLock<Vec3>],
+    ) -> Self {
         FlatShader {
             s,
             bytes,
-            floats: if samples > 1 {
-                (0..bytes.len()).map(|_| OnceLock::new()).collect()
-            } else {
-                Vec::new()
-            },
+            floats,
             computed: AtomicU64::new(0),
         }
     }

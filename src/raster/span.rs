@@ -467,13 +467,27 @@ impl Band {
     }
 
     /// Writes the band's packed `0x00RRGGBB` payloads (the direct flat
-    /// path) to `rgb` as bytes.
+    /// path) to `rgb` as bytes, four pixels at a time.
     pub fn unpack_colours(&self, rgb: &mut [u8]) {
-        for (px, &v) in rgb.chunks_exact_mut(3).zip(&self.id) {
+        let mut out = rgb.chunks_exact_mut(12);
+        let mut ids = self.id.chunks_exact(4);
+        for (o, v) in (&mut out).zip(&mut ids) {
+            let mut b = [0u8; 12];
+            for k in 0..4 {
+                let [_, r, g, bl] = v[k].to_be_bytes();
+                b[3 * k] = r;
+                b[3 * k + 1] = g;
+                b[3 * k + 2] = bl;
+            }
+            o.copy_from_slice(&b);
+        }
+        for (px, &v) in out
+            .into_remainder()
+            .chunks_exact_mut(3)
+            .zip(ids.remainder())
+        {
             let [_, r, g, b] = v.to_be_bytes();
-            px[0] = r;
-            px[1] = g;
-            px[2] = b;
+            px.copy_from_slice(&[r, g, b]);
         }
     }
 
