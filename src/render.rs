@@ -1027,9 +1027,10 @@ struct Bands<'a> {
     ids: Option<std::sync::Mutex<Vec<u32>>>,
 }
 
-/// `0x00RRGGBB`.
+/// An 8-bit colour as the direct path's payload: the bytes `R, G, B, 0` in
+/// memory order (`0x00BBGGRR`), never [`PENDING`](crate::raster::span).
 fn pack(c: [u8; 3]) -> u32 {
-    (u32::from(c[0]) << 16) | (u32::from(c[1]) << 8) | u32::from(c[2])
+    u32::from_le_bytes([c[0], c[1], c[2], 0])
 }
 
 impl Bands<'_> {

@@ -197,8 +197,9 @@ impl<const G: usize> Block<G> {
         let rd = f32x4::splat(row_depth);
         #[allow(clippy::cast_possible_wrap)]
         let pv = i32x4::splat(payload as i32);
-        let mut tested = 0u32;
-        let mut written = 0u32;
+        // Mask lanes are -1: subtracting counts them.
+        let mut tested = i32x4::ZERO;
+        let mut written = i32x4::ZERO;
         for (g, (d4, i4)) in depth
             .chunks_exact_mut(4)
             .zip(ids.chunks_exact_mut(4))
@@ -216,14 +217,21 @@ impl<const G: usize> Block<G> {
             #[allow(clippy::cast_sign_loss)]
             let new = win.select(pv, old).to_array().map(|v| v as u32);
             i4.copy_from_slice(&new);
-            tested += inside.to_bitmask().count_ones();
-            written += win.to_bitmask().count_ones();
+            tested -= inside;
+            written -= win;
         }
-        RowCount { tested, written }
+        #[allow(clippy::cast_sign_loss)]
+        RowCount {
+            tested: tested.to_array().iter().sum::<i32>() as u32,
+            written: written.to_array().iter().sum::<i32>() as u32,
+        }
     }
 }
 
-/// The depth loop of one row's exact span `c_lo..` (every sample inside).
+/// The depth loop of one row's exact span `c_lo..` (every sample inside),
+/// four lanes at a time, then the rest one by one; each lane's depth is
+/// the same expression as [`Plane::at_row`](super::plane::Plane::at_row)
+/// at the sample centre, so the bits match the scalar twin's.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn row_span(
@@ -236,10 +244,38 @@ fn row_span(
     plane_x0: f32,
     payload: u32,
 ) -> RowCount {
-    let mut written = 0u32;
-    for (k, (d, i)) in depth.iter_mut().zip(ids.iter_mut()).enumerate() {
+    let mut wins = i32x4::ZERO;
+    let (rd, a, x0, inv, half) = (
+        f32x4::splat(row_depth),
+        f32x4::splat(plane_a),
+        f32x4::splat(plane_x0),
+        f32x4::splat(inv_samples),
+        f32x4::splat(0.5),
+    );
+    #[allow(clippy::cast_possible_wrap)]
+    let pv = i32x4::splat(payload as i32);
+    let done = depth.len() / 4 * 4;
+    let mut c4 = i32x4::splat(c_lo) + i32x4::new([0, 1, 2, 3]);
+    for (d4, i4) in depth.chunks_exact_mut(4).zip(ids.chunks_exact_mut(4)) {
+        let px = (c4.round_float() + half) * inv;
+        let z = rd + a * (px - x0);
+        let d = f32x4::new([d4[0], d4[1], d4[2], d4[3]]);
+        let win = z.simd_gt(d);
+        d4.copy_from_slice(&win.select(z, d).to_array());
+        #[allow(clippy::cast_possible_wrap)]
+        let old = i32x4::new([i4[0] as i32, i4[1] as i32, i4[2] as i32, i4[3] as i32]);
+        #[allow(clippy::cast_sign_loss)]
+        let new = as_i32(win).select(pv, old).to_array().map(|v| v as u32);
+        i4.copy_from_slice(&new);
+        // A mask lane is -1: subtracting counts (no popcount in SSE2).
+        wins -= as_i32(win);
+        c4 += i32x4::splat(4);
+    }
+    #[allow(clippy::cast_sign_loss)]
+    let mut written = wins.to_array().iter().sum::<i32>() as u32;
+    for (k, (d, i)) in depth[done..].iter_mut().zip(ids[done..].iter_mut()).enumerate() {
         #[allow(clippy::cast_possible_truncation, clippy::cast_possible_wrap)]
-        let c = c_lo + k as i32;
+        let c = c_lo + (done + k) as i32;
         #[allow(clippy::cast_precision_loss)]
         let px = (c as f32 + 0.5) * inv_samples;
         let z = row_depth + plane_a * (px - plane_x0);
@@ -466,29 +502,21 @@ impl Band {
         }
     }
 
-    /// Writes the band's packed `0x00RRGGBB` payloads (the direct flat
-    /// path) to `rgb` as bytes, four pixels at a time.
+    /// Writes the band's packed colours (the direct flat path: bytes `R,
+    /// G, B, 0` in memory order) to `rgb` as bytes: one 4-byte store a
+    /// pixel, each overlapping the next pixel's first byte.
     pub fn unpack_colours(&self, rgb: &mut [u8]) {
-        let mut out = rgb.chunks_exact_mut(12);
-        let mut ids = self.id.chunks_exact(4);
-        for (o, v) in (&mut out).zip(&mut ids) {
-            let mut b = [0u8; 12];
-            for k in 0..4 {
-                let [_, r, g, bl] = v[k].to_be_bytes();
-                b[3 * k] = r;
-                b[3 * k + 1] = g;
-                b[3 * k + 2] = bl;
+        let n = self.id.len().min(rgb.len() / 3);
+        if n == 0 {
+            return;
+        }
+        for (k, &v) in self.id[..n - 1].iter().enumerate() {
+            if let Some(out) = rgb.get_mut(3 * k..3 * k + 4) {
+                out.copy_from_slice(&v.to_le_bytes());
             }
-            o.copy_from_slice(&b);
         }
-        for (px, &v) in out
-            .into_remainder()
-            .chunks_exact_mut(3)
-            .zip(ids.remainder())
-        {
-            let [_, r, g, b] = v.to_be_bytes();
-            px.copy_from_slice(&[r, g, b]);
-        }
+        let [r, g, b, _] = self.id[n - 1].to_le_bytes();
+        rgb[3 * (n - 1)..3 * n].copy_from_slice(&[r, g, b]);
     }
 
     /// Shades the winning sample of every position (or takes the colour
