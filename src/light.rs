@@ -113,6 +113,9 @@ pub struct EyeLight {
     pub intensity: Vec3,
     /// `c0, c1, c2`.
     pub attenuation: [f32; 3],
+    /// `f_att` when it does not depend on the distance (`c1 = c2 = 0`):
+    /// the same value [`attenuation`] gives at any distance, made once.
+    pub constant_attenuation: Option<f32>,
 }
 
 /// An [`EyeLight`]'s position or direction.
@@ -137,6 +140,8 @@ impl EyeLight {
             },
             intensity: light.intensity,
             attenuation: light.attenuation,
+            constant_attenuation: (light.attenuation[1] == 0.0 && light.attenuation[2] == 0.0)
+                .then(|| attenuation(light.attenuation, 0.0)),
         }
     }
 }
@@ -168,7 +173,11 @@ pub fn light_terms(
             let (l, d) = unit_and_length(pos - p);
             #[allow(clippy::cast_possible_truncation)]
             let d = d as f32;
-            (l, d, attenuation(light.attenuation, d))
+            let f_att = match light.constant_attenuation {
+                Some(f) => f,
+                None => attenuation(light.attenuation, d),
+            };
+            (l, d, f_att)
         }
         ToLight::Directional(l) => (l, f32::INFINITY, 1.0),
     };
@@ -357,6 +366,14 @@ mod tests {
             "pure 1/d"
         );
         assert!((attenuation([1.0, 0.5, 0.25], 2.0) - 1.0 / 3.0).abs() < EPS);
+        // The constant case is the same at every distance (so a light can
+        // make it once).
+        for c0 in [0.0f32, 0.3, 1.0, 2.5, 1e30] {
+            let at0 = attenuation([c0, 0.0, 0.0], 0.0);
+            for d in [0.0f32, 1e-30, 0.5, 3.0, 1e20, f32::MAX, f32::INFINITY] {
+                assert_eq!(attenuation([c0, 0.0, 0.0], d), at0, "c0 {c0} d {d}");
+            }
+        }
         assert_eq!(attenuation([0.0, 0.0, 1.0], 0.5), 1.0, "min(1, 4) = 1");
         assert_eq!(attenuation([0.0, 1.0, 1.0], 0.0), 1.0, "denominator 0 -> 1");
         // In the model: inverse square at d = 2 quarters the diffuse term.

@@ -71,6 +71,10 @@ pub struct WorldModel {
     /// direction, by position) and oriented outward (every connected
     /// component of clearly positive signed volume).
     pub closed_outward: bool,
+    /// The bounding box of every vertex position (`None` without any): a
+    /// frame can reject the whole model, or prove it beyond the near
+    /// plane, from its eight corners.
+    pub bounds: Option<(DVec3, DVec3)>,
     /// Every world vertex position, by the file's vertex index.
     pub positions: Vec<Vec3>,
     /// The same in f64, as transformed: projection and snapping start from
@@ -153,7 +157,13 @@ pub fn prepare_with(
     };
 
     let closed_outward = is_closed_outward(&corner_positions, &triangles);
+    let bounds = positions64
+        .iter()
+        .fold(None, |acc: Option<(DVec3, DVec3)>, &p| {
+            Some(acc.map_or((p, p), |(lo, hi)| (lo.min(p), hi.max(p))))
+        });
     WorldModel {
+        bounds,
         corner_positions,
         corner_normals,
         faces,

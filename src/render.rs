@@ -46,6 +46,9 @@ pub struct Options {
     /// functions (else every triangle by exact spans, one division an
     /// edge a row).
     pub small_triangles: bool,
+    /// Reject a whole model whose bounding box is outside the clip volume
+    /// (else each triangle by its vertices' outcodes).
+    pub bounds_reject: bool,
 }
 
 impl Default for Options {
@@ -58,6 +61,7 @@ impl Default for Options {
             auto_cull: true,
             skip_terms: true,
             small_triangles: true,
+            bounds_reject: true,
         }
     }
 }
@@ -73,6 +77,7 @@ impl Options {
         auto_cull: false,
         skip_terms: false,
         small_triangles: false,
+        bounds_reject: false,
     };
 }
 
@@ -256,11 +261,47 @@ impl Frameset {
 /// a closed, outward-oriented mesh entirely beyond the near plane (so the
 /// eye is outside it and no cut shows its inside).
 pub fn auto_cull_is_safe(model: &WorldModel, clip_from_world: &DMat4, near: f64) -> bool {
+    let beyond = |p: &glam::DVec3| (*clip_from_world * p.extend(1.0)).w > near;
+    // `w` is affine in the world point: if the box's corners are beyond
+    // the near plane, so is every vertex inside it.
     model.closed_outward
-        && model
-            .positions64
-            .iter()
-            .all(|p| (*clip_from_world * p.extend(1.0)).w > near)
+        && (model
+            .bounds
+            .is_some_and(|b| box_corners(b).iter().all(beyond))
+            || model.positions64.iter().all(beyond))
+}
+
+/// The eight corners of a box.
+fn box_corners((lo, hi): (glam::DVec3, glam::DVec3)) -> [glam::DVec3; 8] {
+    [0, 1, 2, 3, 4, 5, 6, 7].map(|k| {
+        glam::DVec3::new(
+            if k & 1 == 0 { lo.x } else { hi.x },
+            if k & 2 == 0 { lo.y } else { hi.y },
+            if k & 4 == 0 { lo.z } else { hi.z },
+        )
+    })
+}
+
+/// Whether every vertex of `model` is outside one plane of the clip
+/// volume, proven from its bounding box (planes are affine in the world
+/// point): then every triangle is rejected, so none need be looked at.
+fn outside_volume(model: &WorldModel, clip_from_world: &DMat4, volume: &ClipVolume) -> bool {
+    let Some(b) = model.bounds else {
+        return true;
+    };
+    box_corners(b).iter().fold(u8::MAX, |acc, p| {
+        acc & outcode(volume, *clip_from_world * p.extend(1.0))
+    }) != 0
+}
+
+/// Bit k set: `clip` is outside plane k of [`ClipVolume::distances`].
+#[inline]
+fn outcode(volume: &ClipVolume, clip: DVec4) -> u8 {
+    volume
+        .distances(clip)
+        .iter()
+        .enumerate()
+        .fold(0u8, |acc, (k, &d)| acc | (u8::from(d < 0.0) << k))
 }
 
 /// The scene's shading terms that can be non-zero.
@@ -653,6 +694,8 @@ const CHUNK: usize = 2048;
 /// Per model, what its chunks need this frame.
 #[derive(Debug, Clone, Copy)]
 struct ModelFrame {
+    /// Every triangle is outside the clip volume (by the bounding box).
+    outside: bool,
     cull_back: bool,
     slot_base: u32,
     vert_base: usize,
@@ -693,6 +736,7 @@ fn build_setups(
             }
         };
         frames.push(ModelFrame {
+            outside: options.bounds_reject && outside_volume(model, clip_from_world, &volume),
             cull_back,
             slot_base,
             vert_base,
@@ -706,7 +750,7 @@ fn build_setups(
     // all of them) its snapped screen position.
     let verts = &mut scratch.verts;
     verts.resize(vert_base, TransformedVertex::default());
-    for (model, mf) in models.iter().zip(&frames) {
+    for (model, mf) in models.iter().zip(&frames).filter(|(_, mf)| !mf.outside) {
         verts[mf.vert_base..mf.vert_base + model.positions64.len()]
             .par_iter_mut()
             .with_min_len(4096)
@@ -766,11 +810,7 @@ fn transform_vertex(
     p: glam::DVec3,
 ) -> TransformedVertex {
     let clip = *clip_from_world * p.extend(1.0);
-    let code = volume
-        .distances(clip)
-        .iter()
-        .enumerate()
-        .fold(0u8, |acc, (k, &d)| acc | (u8::from(d < 0.0) << k));
+    let code = outcode(volume, clip);
     if code != 0 {
         return TransformedVertex {
             code,
@@ -869,6 +909,12 @@ impl ChunkJob<'_> {
         range: std::ops::Range<usize>,
         out: &mut Chunk,
     ) {
+        if mf.outside {
+            let n = range.len() as u64;
+            out.stats.triangles_in += n;
+            out.stats.rejected += n;
+            return;
+        }
         let (ctx, volume, n_attrs) = (self.ctx, self.volume, self.n_attrs);
         let verts = &self.verts[mf.vert_base..];
         let mut polygon = Vec::new();

@@ -391,3 +391,34 @@ fn auto_culling_is_off_for_a_closed_mesh_that_passes_through_itself() {
         assert_eq!(auto, none);
     }
 }
+
+#[test]
+fn a_model_outside_the_view_is_rejected_whole_with_the_same_image() {
+    // The torus in view, one copy behind the eye and one far to the side;
+    // the bounding-box rejection must give the same bytes and counts as
+    // rejecting each triangle by its vertices.
+    let text = std::fs::read_to_string(common::models().join("torus.obj")).unwrap();
+    let scene = "width = 120\nheight = 90\n[camera]\neye = [0, 0, 4]\ntarget = [0, 0, 0]\n\
+        [[model]]\npath = \"m.obj\"\n\
+        [[model]]\npath = \"m.obj\"\ntranslate = [0, 0, 9]\n\
+        [[model]]\npath = \"m.obj\"\ntranslate = [40, 0, 0]\n";
+    let dir = SceneDir::new(&[("m.obj", &text), ("s.toml", scene)]);
+    let loaded = dir.load("s.toml");
+    let (whole, whole_stats, whole_ids) = render_full(&loaded, &Options::default());
+    let (each, each_stats, each_ids) = render_full(
+        &loaded,
+        &Options {
+            bounds_reject: false,
+            ..Options::default()
+        },
+    );
+    assert_eq!(whole, each);
+    assert_eq!(whole_ids, each_ids);
+    assert_eq!(whole_stats, each_stats);
+    let per_model = whole_stats.triangles_in / 3;
+    assert!(
+        whole_stats.rejected >= 2 * per_model,
+        "the two hidden copies are rejected: {whole_stats:?}"
+    );
+    assert!(whole_stats.drawn > 0, "the copy in view is drawn");
+}

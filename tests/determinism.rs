@@ -59,6 +59,13 @@ fn variants() -> Vec<(&'static str, Options)> {
                 ..d
             },
         ),
+        (
+            "no bounds reject",
+            Options {
+                bounds_reject: false,
+                ..d
+            },
+        ),
         ("no shortcuts", Options::NO_SHORTCUTS),
     ]
 }

@@ -273,7 +273,11 @@ fn row_span(
     }
     #[allow(clippy::cast_sign_loss)]
     let mut written = wins.to_array().iter().sum::<i32>() as u32;
-    for (k, (d, i)) in depth[done..].iter_mut().zip(ids[done..].iter_mut()).enumerate() {
+    for (k, (d, i)) in depth[done..]
+        .iter_mut()
+        .zip(ids[done..].iter_mut())
+        .enumerate()
+    {
         #[allow(clippy::cast_possible_truncation, clippy::cast_possible_wrap)]
         let c = c_lo + (done + k) as i32;
         #[allow(clippy::cast_precision_loss)]
