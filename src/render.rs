@@ -17,7 +17,7 @@ use crate::light::{clamp01, phong_from_eye, to_u8, EyeLight, Terms};
 use crate::mesh::Mesh;
 use crate::prepare::{prepare, FaceId, WorldModel};
 use crate::raster::fixed::SubPx;
-use crate::raster::plane::Plane;
+use crate::raster::plane::{Plane, PlaneBasis};
 use crate::raster::span::{Band, BandStats, Coverage, Shader, NONE};
 use crate::raster::{setup, Grid, ScreenVertex, Setup};
 use crate::scene::{Cull, Material, Scene, Shading};
@@ -185,6 +185,9 @@ pub struct Draw {
     pub slot: u32,
     /// Index of the triangle in [`WorldModel::triangles`].
     pub triangle: u32,
+    /// Index of the face's material in [`WorldModel::materials`] (kept
+    /// here so that shading a pixel need not look at the face).
+    pub material: u32,
 }
 
 /// One run of consecutive triangles (over all models, in draw order) set
@@ -634,9 +637,7 @@ impl ShadeContext<'_> {
     }
 
     fn material(&self, d: Draw) -> &Material {
-        let model = &self.world.models[d.model as usize];
-        let face = &model.faces[d.face as usize];
-        &model.materials[face.material as usize]
+        &self.world.models[d.model as usize].materials[d.material as usize]
     }
 }
 
@@ -931,6 +932,7 @@ impl ChunkJob<'_> {
                 face: tri.face,
                 slot: mf.slot_base + tri.face,
                 triangle: u32::try_from(t).unwrap_or(u32::MAX),
+                material: model.faces.get(tri.face as usize).map_or(0, |f| f.material),
             };
             if tv[0].code & tv[1].code & tv[2].code != 0 {
                 out.stats.rejected += 1;
@@ -1014,9 +1016,9 @@ impl ChunkJob<'_> {
         if self.n_attrs > 0 {
             let px = sv.map(|t| t.x.to_px());
             let py = sv.map(|t| t.y.to_px());
+            let basis = PlaneBasis::new(px, py);
             for a in 0..self.n_attrs {
-                out.attrs
-                    .push(Plane::through(px, py, attrs_over_w.map(|t| t[a])));
+                out.attrs.push(basis.plane(attrs_over_w.map(|t| t[a])));
             }
         }
         out.draws.push(draw);
@@ -1302,6 +1304,7 @@ impl<'a> FlatShader<'a> {
                     face: u32::try_from(fi).unwrap_or(0),
                     slot,
                     triangle: 0,
+                    material: m.faces[fi].material,
                 };
                 for back in [false, true] {
                     self.colour_bytes(d, back);
@@ -1343,17 +1346,20 @@ impl<const PHONG: bool> Shader for PixelShader<'_, PHONG> {
         let setup = self.s.set.setup(id);
         let d = self.s.set.draw(id);
         let ctx = self.s.ctx;
-        let model = &ctx.world.models[d.model as usize];
-        let face = &model.faces[d.face as usize];
         let inv_w = setup.inv_w.at(px, py);
         let p = self.s.attr3(id, 0, px, py, inv_w);
-        let mut n = face.unit_normal;
-        if PHONG {
-            let interpolated = self.s.attr3(id, 3, px, py, inv_w).normalize_or_zero();
-            if interpolated != Vec3::ZERO {
-                n = interpolated;
-            }
-        }
+        let interpolated = if PHONG {
+            self.s.attr3(id, 3, px, py, inv_w).normalize_or_zero()
+        } else {
+            Vec3::ZERO
+        };
+        // The face normal where there is no interpolated one (faceted, or
+        // vertex normals that cancel).
+        let mut n = if interpolated == Vec3::ZERO {
+            ctx.world.models[d.model as usize].faces[d.face as usize].unit_normal
+        } else {
+            interpolated
+        };
         if setup.back() {
             n = -n;
         }

@@ -28,34 +28,7 @@ impl Plane {
     /// given in any vertex order gives the same bits. A degenerate triangle
     /// gives the constant plane `v[0]`.
     pub fn through(x: [f64; 3], y: [f64; 3], v: [f64; 3]) -> Plane {
-        // A three-element sorting network by (x, y).
-        let less = |i: usize, j: usize| x[i].total_cmp(&x[j]).then(y[i].total_cmp(&y[j])).is_lt();
-        let (mut i0, mut i1, mut i2) = (0usize, 1usize, 2usize);
-        if less(i1, i0) {
-            std::mem::swap(&mut i0, &mut i1);
-        }
-        if less(i2, i1) {
-            std::mem::swap(&mut i1, &mut i2);
-        }
-        if less(i1, i0) {
-            std::mem::swap(&mut i0, &mut i1);
-        }
-        let (dx1, dy1, dv1) = (x[i1] - x[i0], y[i1] - y[i0], v[i1] - v[i0]);
-        let (dx2, dy2, dv2) = (x[i2] - x[i0], y[i2] - y[i0], v[i2] - v[i0]);
-        let det = dx1 * dy2 - dx2 * dy1;
-        let (a, b) = if det == 0.0 {
-            (0.0, 0.0)
-        } else {
-            ((dv1 * dy2 - dv2 * dy1) / det, (dv2 * dx1 - dv1 * dx2) / det)
-        };
-        #[allow(clippy::cast_possible_truncation)]
-        Plane {
-            v0: v[i0] as f32,
-            a: a as f32,
-            b: b as f32,
-            x0: x[i0] as f32,
-            y0: y[i0] as f32,
-        }
+        PlaneBasis::new(x, y).plane(v)
     }
 
     /// The value at the start of row `py`, before the x term.
@@ -74,6 +47,78 @@ impl Plane {
     #[inline]
     pub fn at(&self, px: f32, py: f32) -> f32 {
         self.at_row(self.row(py), px)
+    }
+}
+
+/// What every plane through one triangle's vertices shares: the canonical
+/// vertex order, the edge vectors and the determinant, made once for the
+/// depth and all the attribute planes of a triangle.
+#[derive(Debug, Clone, Copy)]
+pub struct PlaneBasis {
+    order: [usize; 3],
+    dx1: f64,
+    dy1: f64,
+    dx2: f64,
+    dy2: f64,
+    det: f64,
+    x0: f32,
+    y0: f32,
+}
+
+impl PlaneBasis {
+    /// The basis of the triangle `(x[i], y[i])` (pixels). The vertices are
+    /// taken in a canonical order (by position) so that the same triangle
+    /// given in any vertex order gives the same bits.
+    pub fn new(x: [f64; 3], y: [f64; 3]) -> PlaneBasis {
+        // A three-element sorting network by (x, y).
+        let less = |i: usize, j: usize| x[i].total_cmp(&x[j]).then(y[i].total_cmp(&y[j])).is_lt();
+        let (mut i0, mut i1, mut i2) = (0usize, 1usize, 2usize);
+        if less(i1, i0) {
+            std::mem::swap(&mut i0, &mut i1);
+        }
+        if less(i2, i1) {
+            std::mem::swap(&mut i1, &mut i2);
+        }
+        if less(i1, i0) {
+            std::mem::swap(&mut i0, &mut i1);
+        }
+        let (dx1, dy1) = (x[i1] - x[i0], y[i1] - y[i0]);
+        let (dx2, dy2) = (x[i2] - x[i0], y[i2] - y[i0]);
+        #[allow(clippy::cast_possible_truncation)]
+        PlaneBasis {
+            order: [i0, i1, i2],
+            dx1,
+            dy1,
+            dx2,
+            dy2,
+            det: dx1 * dy2 - dx2 * dy1,
+            x0: x[i0] as f32,
+            y0: y[i0] as f32,
+        }
+    }
+
+    /// The plane through the values `v[i]` at the vertices. A degenerate
+    /// triangle gives the constant plane `v[0]`.
+    #[inline]
+    pub fn plane(&self, v: [f64; 3]) -> Plane {
+        let [i0, i1, i2] = self.order;
+        let (dv1, dv2) = (v[i1] - v[i0], v[i2] - v[i0]);
+        let (a, b) = if self.det == 0.0 {
+            (0.0, 0.0)
+        } else {
+            (
+                (dv1 * self.dy2 - dv2 * self.dy1) / self.det,
+                (dv2 * self.dx1 - dv1 * self.dx2) / self.det,
+            )
+        };
+        #[allow(clippy::cast_possible_truncation)]
+        Plane {
+            v0: v[i0] as f32,
+            a: a as f32,
+            b: b as f32,
+            x0: self.x0,
+            y0: self.y0,
+        }
     }
 }
 
