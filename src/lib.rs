@@ -9,14 +9,16 @@
 //!   -> transform.rs  world_from_model (T*R*S*F), normal matrix, view_from_world, clip_from_view
 //!   -> prepare.rs    WorldFace (normal, centroid, material), triangulation, vertex normals, cull facts
 //!   -> clip.rs       ClipVertex: near/far + guard-band clipping in homogeneous space
-//!   -> raster/       Setup once a triangle; exact spans with the top-left rule; z-buffer
+//!   -> raster/       64-byte Setup once a triangle; exact coverage (top-left rule); z-buffer
 //!        fixed.rs    sub-pixel newtype, snapping, exact integer division
 //!        plane.rs    a*x + b*y + c planes, perspective-correct interpolation
-//!        span.rs     the hot loops: depth test and store, then shading of winners
+//!        span.rs     the hot loops (wide SIMD): small triangles as 4/8-lane blocks of
+//!                    32-bit edge functions, the rest by exact spans; then shading of winners
 //!   -> light.rs      phong(): the SCENE.md equation
 //!   -> explain.rs    the equation term by term: one pixel's trace, term images
 //!   -> sphere.rs     analytic spheres: screen bounds, ray-sphere per sample
-//!   -> render.rs     one frame: setups in draw order, bands in parallel, shaders
+//!   -> render.rs     one frame: a Renderer reusing its buffers; vertices, then setups in
+//!                    parallel chunks binned by band, then bands in parallel; shaders
 //!   -> frame.rs      Frame: 8-bit RGB, row 0 on top
 //!   -> output.rs     PNG via image
 //!   -> view.rs       the preview's headless core: key map, orbit camera, view state
@@ -39,9 +41,9 @@
 //! | lighting | [`light`] | Lighting |
 //! | explaining the lighting | [`explain`] | Lighting; Where P and N come from |
 //! | spheres | [`sphere`] | Scene file; Normals |
-//! | frame | [`render`], [`frame`], [`output`] | every section; Exactness of every shortcut |
+//! | frame | [`render`](mod@render), [`frame`](mod@frame), [`output`] | every section; Exactness of every shortcut |
 //! | preview | [`view`], `window` | Camera and pixels (valid cameras) |
-//! | reference | [`reference`] | every section, independently of the stages above |
+//! | reference | [`reference`](mod@reference) | every section, independently of the stages above |
 //! | run time against error | [`tradeoff`] | Coverage and depth (samples); Lighting (8-bit values) |
 
 pub mod cli;

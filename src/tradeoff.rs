@@ -296,7 +296,7 @@ pub struct Report {
     pub truth: Frame,
 }
 
-/// The files [`write`] wrote.
+/// The files [`write`](fn@write) wrote.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Written {
     /// `tradeoff.md`.

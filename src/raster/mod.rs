@@ -204,7 +204,7 @@ impl Setup {
         }
     }
 
-    /// Whether the bounds are small enough for [`Setup::small_edges`]:
+    /// Whether the bounds are small enough for [`Setup::small_start`]:
     /// under 128 samples a side, so every edge function inside the bounds
     /// is below 2^31.
     #[inline]
