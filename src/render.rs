@@ -1255,6 +1255,34 @@ impl<'a> FlatShader<'a> {
         clamp01(ctx.phong_from_eye(f.centroid64 - ctx.eye, n, &m.materials[f.material as usize]))
     }
 
+    /// The model and face of face slot `slot` (a draw without a
+    /// triangle), found from the models' face counts rather than read from
+    /// the setup's draw: one memory access fewer on the way to a colour.
+    fn draw_of_slot(&self, slot: u32) -> Draw {
+        let mut base = 0u32;
+        for (m, model) in self.s.ctx.world.models.iter().enumerate() {
+            let n = u32::try_from(model.faces.len()).unwrap_or(u32::MAX);
+            if slot - base < n {
+                let face = slot - base;
+                return Draw {
+                    model: u32::try_from(m).unwrap_or(0),
+                    face,
+                    slot,
+                    triangle: 0,
+                    material: model.faces[face as usize].material,
+                };
+            }
+            base = base.saturating_add(n);
+        }
+        Draw {
+            model: 0,
+            face: 0,
+            slot,
+            triangle: 0,
+            material: 0,
+        }
+    }
+
     fn colour_bytes(&self, d: Draw, back: bool) -> [u8; 3] {
         self.colour_bytes_with(d.slot, back, || d)
     }
@@ -1325,7 +1353,8 @@ impl Shader for FlatShader<'_> {
     #[inline]
     fn shade_u8(&self, id: u32, _px: f32, _py: f32) -> [u8; 3] {
         let setup = self.s.set.setup(id);
-        self.colour_bytes_with(setup.tag(), setup.back(), || self.s.set.draw(id))
+        let slot = setup.tag();
+        self.colour_bytes_with(slot, setup.back(), || self.draw_of_slot(slot))
     }
 
     fn constant_for(&self, _id: u32) -> bool {
