@@ -3,11 +3,18 @@
 //! Every generator is deterministic: it uses `f64` arithmetic, fixed iteration orders and
 //! prints coordinates with six decimals (with `-0.000000` normalised to `0.000000`), so the
 //! text is byte-stable and can be checked into the repository and compared in a test.
-//! Only `std` is used.
+//! Only `std` is used for the bundled models.
+//!
+//! [`uv_sphere_mesh`] is the exception: a sphere of an exact, chosen triangle count built
+//! straight into a [`crate::mesh::Mesh`] (no OBJ text), for benchmarks that need meshes of
+//! up to tens of millions of triangles (`examples/growth.rs`), where writing and parsing
+//! an OBJ file would cost more than the frames being measured.
 
 use std::collections::HashMap;
 use std::f64::consts::{PI, TAU};
 use std::path::{Path, PathBuf};
+
+use crate::scene::Material;
 
 /// One generated model: file name (e.g. "cube.obj") and its OBJ text.
 pub struct GeneratedModel {
@@ -64,6 +71,96 @@ vertex normals";
 /// mesh of a chosen size.
 pub fn icosphere_obj(subdivisions: u32) -> String {
     icosphere(subdivisions).to_obj("icosphere (generated on demand)")
+}
+
+/// Triangles of [`uv_sphere_mesh`]`(slices, bands, ..)`: `2 * slices * (bands - 1)`
+/// (a fan of `slices` triangles at each pole, two per quad in between), saturating at
+/// `u64::MAX`.
+pub fn uv_sphere_triangles(slices: u32, bands: u32) -> u64 {
+    (2 * u64::from(slices)).saturating_mul(u64::from(bands.saturating_sub(1)))
+}
+
+/// A closed, outward-oriented unit UV sphere around +Y as an in-memory mesh of
+/// triangles: `slices` steps of longitude, `bands` bands of latitude, one vertex at
+/// each pole, so exactly [`uv_sphere_triangles`] triangles and
+/// `2 + slices * (bands - 1)` vertices, no vertex normals (vertex normals are computed
+/// when placing it, as for an OBJ without `vn`). `material` plays the role of the
+/// scene's fallback material (material 0). The polygons' `line` is the line each `f`
+/// would have in an OBJ file with every `v` first, so the mesh equals what
+/// [`crate::mesh::Mesh::parse`] returns for such a file.
+///
+/// Triangle counts of e.g. 10k, 100k, 1M and 10M are exact with `(100, 51)`,
+/// `(250, 201)`, `(1000, 501)` and `(2500, 2001)`. `None` when `slices < 3`,
+/// `bands < 2`, or the corner count does not fit in `u32`.
+pub fn uv_sphere_mesh(slices: u32, bands: u32, material: &Material) -> Option<crate::mesh::Mesh> {
+    if slices < 3 || bands < 2 {
+        return None;
+    }
+    let triangles = uv_sphere_triangles(slices, bands);
+    let rings = bands - 1;
+    let vertices = 2 + u64::from(slices) * u64::from(rings);
+    // Every index, corner and line number below stays below this bound.
+    let bound = triangles.checked_mul(3)?.checked_add(vertices + 1)?;
+    u32::try_from(bound).ok()?;
+    let mut positions = Vec::with_capacity(usize::try_from(vertices).ok()?);
+    positions.push(glam::Vec3::Y);
+    for k in 1..bands {
+        let theta = PI * f64::from(k) / f64::from(bands);
+        let (r, y) = theta.sin_cos();
+        for j in 0..slices {
+            let phi = TAU * f64::from(j) / f64::from(slices);
+            let (s, c) = phi.sin_cos();
+            #[allow(clippy::cast_possible_truncation)]
+            positions.push(glam::Vec3::new((r * c) as f32, y as f32, (r * s) as f32));
+        }
+    }
+    positions.push(glam::Vec3::NEG_Y);
+    let north = 0u32;
+    let south = 1 + slices * rings;
+    // Vertex j of ring k (1..=rings), wrapping around in j.
+    let at = |k: u32, j: u32| 1 + (k - 1) * slices + j % slices;
+    let mut tris: Vec<[u32; 3]> = Vec::with_capacity(usize::try_from(triangles).ok()?);
+    // Along +phi then +theta (downwards) is counter-clockwise seen from outside:
+    // d/dphi x d/dtheta points away from the centre.
+    for j in 0..slices {
+        tris.push([north, at(1, j + 1), at(1, j)]);
+    }
+    for k in 1..rings {
+        for j in 0..slices {
+            tris.push([at(k, j), at(k, j + 1), at(k + 1, j)]);
+            tris.push([at(k, j + 1), at(k + 1, j + 1), at(k + 1, j)]);
+        }
+    }
+    for j in 0..slices {
+        tris.push([at(rings, j), at(rings, j + 1), south]);
+    }
+    let first_line = u32::try_from(positions.len()).ok()? + 1;
+    let faces = u32::try_from(tris.len()).ok()?;
+    let corners = tris
+        .iter()
+        .flatten()
+        .map(|&position| crate::mesh::Corner {
+            position,
+            normal: None,
+        })
+        .collect();
+    let polygons = (0..faces)
+        .map(|f| crate::mesh::Polygon {
+            first: 3 * f,
+            count: 3,
+            material: 0,
+            line: first_line + f,
+        })
+        .collect();
+    Some(crate::mesh::Mesh {
+        path: PathBuf::from(format!("uv-sphere-{slices}x{bands}.obj")),
+        positions,
+        normals: Vec::new(),
+        corners,
+        polygons,
+        materials: vec![*material],
+        warnings: Vec::new(),
+    })
 }
 
 fn model(file_name: &'static str, description: &'static str, mesh: Mesh) -> GeneratedModel {
@@ -1042,6 +1139,92 @@ mod tests {
         for (x, y) in a.iter().zip(&b) {
             assert_eq!(x.file_name, y.file_name);
             assert!(x.obj == y.obj, "{} differs between calls", x.file_name);
+        }
+    }
+
+    /// OBJ text of an in-memory mesh: every `v` (f32 `Display`, which round-trips), then
+    /// every `f`.
+    fn obj_of(mesh: &crate::mesh::Mesh) -> String {
+        let mut s = String::new();
+        for p in &mesh.positions {
+            s.push_str(&format!("v {} {} {}\n", p.x, p.y, p.z));
+        }
+        for poly in &mesh.polygons {
+            s.push('f');
+            for c in mesh.corners_of(poly) {
+                s.push_str(&format!(" {}", c.position + 1));
+            }
+            s.push('\n');
+        }
+        s
+    }
+
+    #[test]
+    fn uv_sphere_counts_are_exact() {
+        for (slices, bands, want) in [
+            (100, 51, 10_000),
+            (250, 201, 100_000),
+            (1000, 501, 1_000_000),
+            (2500, 2001, 10_000_000),
+        ] {
+            assert_eq!(uv_sphere_triangles(slices, bands), want);
+        }
+        let m = Material::MODEL_DEFAULT;
+        for (slices, bands) in [(3, 2), (4, 3), (7, 5), (100, 51)] {
+            let mesh = uv_sphere_mesh(slices, bands, &m).unwrap();
+            let tris = uv_sphere_triangles(slices, bands);
+            assert_eq!(mesh.polygons.len() as u64, tris);
+            assert_eq!(mesh.corners.len() as u64, 3 * tris);
+            assert_eq!(
+                mesh.positions.len() as u64,
+                2 + u64::from(slices) * u64::from(bands - 1)
+            );
+            assert!(mesh.polygons.iter().all(|p| p.count == 3));
+        }
+        assert!(uv_sphere_mesh(2, 10, &m).is_none());
+        assert!(uv_sphere_mesh(10, 1, &m).is_none());
+        assert!(uv_sphere_mesh(u32::MAX, u32::MAX, &m).is_none());
+    }
+
+    #[test]
+    fn uv_sphere_is_closed_outward_and_parses_back() {
+        let m = Material::MODEL_DEFAULT;
+        for (slices, bands) in [(3, 2), (5, 4), (100, 51)] {
+            let mesh = uv_sphere_mesh(slices, bands, &m).unwrap();
+            let name = format!("uv sphere {slices}x{bands}");
+            let obj = obj_of(&mesh);
+            // The same mesh as the crate's OBJ parser makes of that text, line numbers
+            // included.
+            let parsed =
+                crate::mesh::Mesh::parse(&obj, &mesh.path, &m, &mut |_| Err("no MTL".to_string()))
+                    .unwrap();
+            assert_eq!(parsed, mesh, "{name}");
+            // Closed, oriented, manifold; no degenerate or repeated-vertex faces.
+            let p = parse(&obj);
+            check_closed_oriented(&name, &p);
+            for f in &p.faces {
+                let q = face_positions(&p, f);
+                assert_eq!(
+                    f.iter().map(|c| c.0).collect::<HashSet<_>>().len(),
+                    3,
+                    "{name}"
+                );
+                // Outward: the face normal points away from the centre.
+                let n = cross(sub(q[1], q[0]), sub(q[2], q[0]));
+                assert!(dot(n, add(add(q[0], q[1]), q[2])) > 0.0, "{name}");
+            }
+            // Euler characteristic of a sphere, every vertex on the unit sphere.
+            let v = p.positions.len() as i64;
+            let f = p.faces.len() as i64;
+            assert_eq!(v - 3 * f / 2 + f, 2, "{name}");
+            for q in &p.positions {
+                assert!((dot(*q, *q).sqrt() - 1.0).abs() < 1e-6, "{name}");
+            }
+            // The crate's own cull fact agrees, and every face is drawn.
+            let world =
+                crate::prepare::prepare(&crate::scene::ModelSpec::new("s.obj"), &mesh, true);
+            assert!(world.closed_outward, "{name}");
+            assert_eq!(world.triangles.len(), mesh.polygons.len(), "{name}");
         }
     }
 
