@@ -3,7 +3,8 @@
 //! mesh), with a fitted growth exponent per axis, as markdown.
 //!
 //! ```sh
-//! cargo run --release --example growth -- [--quick] [--threads T] [--frames N] [--warmup W] [--phong]
+//! cargo run --release --example growth -- [--quick] [--threads T] [--frames N] [--warmup W]
+//!     [--min-time S] [--phong] [--axis both|triangles|resolution]
 //! ```
 //!
 //! The meshes are unit UV spheres of exact triangle counts
@@ -13,10 +14,14 @@
 //! triangle count changes. A frame is `Renderer::render` with the default
 //! options: clear + transform + clip + set up + rasterize + shade, as in
 //! `cargo bench --bench raster` and `scanline bench`. Each setting gets
-//! `W` warm-up frames, then `N` timed frames (median and min reported).
+//! at least `W` warm-up frames (and a quarter of `S` seconds of them), then
+//! at least `N` timed frames (and `S` seconds of them; median and min
+//! reported), so cheap settings get many frames: on a shared machine single
+//! frames vary by tens of percent.
 //!
-//! `--quick` is the smoke test: up to 1M triangles and 8.3 Mpx, 3 frames.
-//! The full run holds up to 10M triangles in memory (about 3 GB peak RSS,
+//! `--quick` is the smoke test: up to 1M triangles and 8.3 Mpx, 3 frames,
+//! 0.3 s.
+//! The full run holds up to 10M triangles in memory (about 3.5 GiB peak RSS,
 //! printed at the end; check it with `/usr/bin/time -v`).
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
@@ -45,9 +50,27 @@ struct Args {
     /// Untimed warm-up frames per setting.
     #[arg(long, default_value_t = 2)]
     warmup: u32,
+    /// Keep timing frames until this many seconds have passed (default 1, or
+    /// 0.3 with --quick); warm-up lasts at least a quarter of it.
+    #[arg(long, value_name = "S")]
+    min_time: Option<f64>,
     /// Also run both axes with Phong shading (flat only by default).
     #[arg(long)]
     phong: bool,
+    /// Which axis to run.
+    #[arg(long, value_enum, default_value_t = Which::Both)]
+    axis: Which,
+}
+
+/// The `--axis` choice.
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum Which {
+    /// Triangle count, then resolution.
+    Both,
+    /// Triangle count only (10k..10M at 1920x1080).
+    Triangles,
+    /// Resolution only (0.3..33 Mpx with the 100k mesh).
+    Resolution,
 }
 
 /// UV sphere segments `(slices, bands)` giving exactly 10k, 100k, 1M and 10M
@@ -73,6 +96,7 @@ struct Row {
     pixels: u64,
     median_ms: f64,
     min_ms: f64,
+    frames: usize,
     place_ms: f64,
     stats: Stats,
 }
@@ -100,7 +124,15 @@ impl Axis {
 
 fn main() {
     let args = Args::parse();
-    let frames = args.frames.unwrap_or(if args.quick { 3 } else { 7 });
+    let budget = Budget {
+        warmup: args.warmup,
+        frames: args.frames.unwrap_or(if args.quick { 3 } else { 7 }),
+        seconds: args
+            .min_time
+            .unwrap_or(if args.quick { 0.3 } else { 1.0 })
+            .max(0.0),
+    };
+    let frames = budget.frames;
     let spheres: &[(u32, u32)] = if args.quick { &SPHERES[..3] } else { &SPHERES };
     let resolutions: &[(u32, u32)] = if args.quick {
         &RESOLUTIONS[..4]
@@ -132,15 +164,24 @@ fn main() {
         // The mesh is not needed for rendering: free it before the frames.
         let scene = loaded.scene;
         drop(loaded.meshes);
-        eprintln!("{label}: placed in {place_ms:.0} ms, timing {frames} frames");
-        let mut row = measure(renderer, &scene, &world, args.warmup, frames);
+        eprintln!("{label}: placed in {place_ms:.0} ms, timing");
+        let mut row = measure(renderer, &scene, &world, budget);
+        eprintln!(
+            "{label}: median {:.2} ms over {} frames; RSS now {}, peak so far {}",
+            row.median_ms,
+            row.frames,
+            status_mib("VmRSS:"),
+            status_mib("VmHWM:")
+        );
         row.setting = label;
         row.place_ms = place_ms;
         row
     };
 
     let mut tables: Vec<(Axis, Shading, Vec<Row>)> = Vec::new();
-    for &shading in shadings {
+    let triangles_axis = args.axis != Which::Resolution;
+    let resolution_axis = args.axis != Which::Triangles;
+    for &shading in shadings.iter().filter(|_| triangles_axis) {
         let rows = spheres
             .iter()
             .map(|&(s, b)| {
@@ -150,7 +191,7 @@ fn main() {
             .collect();
         tables.push((Axis::Triangles, shading, rows));
     }
-    for &shading in shadings {
+    for &shading in shadings.iter().filter(|_| resolution_axis) {
         let (s, b) = RESOLUTION_MESH;
         let loaded = sphere_scene(s, b, 1, 1, shading);
         let start = Instant::now();
@@ -163,8 +204,8 @@ fn main() {
                 scene.width = w;
                 scene.height = h;
                 let label = format!("{w}x{h}");
-                eprintln!("{label}: timing {frames} frames");
-                let mut row = measure(&mut renderer, &scene, &world, args.warmup, frames);
+                eprintln!("{label}: timing");
+                let mut row = measure(&mut renderer, &scene, &world, budget);
                 row.setting = label;
                 row.place_ms = place_ms;
                 row
@@ -176,19 +217,28 @@ fn main() {
 
     println!("# Growth table\n");
     println!(
-        "`cargo run --release --example growth --{}{}{} --frames {frames} --warmup {}`: \
-         {threads} threads, {} warm-up + {frames} timed frames per setting, \
+        "`cargo run --release --example growth --{}{}{}{} --frames {frames} --warmup {} \
+         --min-time {}`: {threads} threads; per setting at least {} warm-up frames and \
+         {:.2} s of them, then at least {frames} timed frames and {} s of them; \
          load average {load_start} at the start and {load_end} at the end, peak RSS {}.",
         if args.quick { " --quick" } else { "" },
         if args.phong { " --phong" } else { "" },
+        match args.axis {
+            Which::Both => "",
+            Which::Triangles => " --axis triangles",
+            Which::Resolution => " --axis resolution",
+        },
         if args.threads != 0 {
             format!(" --threads {}", args.threads)
         } else {
             String::new()
         },
-        args.warmup,
-        args.warmup,
-        peak_rss()
+        budget.warmup,
+        budget.seconds,
+        budget.warmup,
+        budget.seconds / 4.0,
+        budget.seconds,
+        status_mib("VmHWM:")
     );
     println!(
         "Meshes: unit UV spheres (`gen::uv_sphere_mesh`), eye at distance 2.94, 45 degree \
@@ -246,17 +296,37 @@ fn sphere_scene(slices: u32, bands: u32, width: u32, height: u32, shading: Shadi
     }
 }
 
-fn measure(r: &mut Renderer, scene: &Scene, world: &World, warmup: u32, frames: u32) -> Row {
+/// How many frames to render per setting.
+#[derive(Clone, Copy)]
+struct Budget {
+    /// Warm-up frames, at least.
+    warmup: u32,
+    /// Timed frames, at least.
+    frames: u32,
+    /// Seconds of timed frames, at least (a quarter of it for the warm-up).
+    seconds: f64,
+}
+
+/// Timed frames stop here even if `Budget::seconds` has not passed.
+const MAX_FRAMES: usize = 2000;
+
+fn measure(r: &mut Renderer, scene: &Scene, world: &World, budget: Budget) -> Row {
     let options = Options::default();
-    for _ in 0..warmup {
+    let start = Instant::now();
+    let mut warm = 0;
+    while warm < budget.warmup || start.elapsed().as_secs_f64() < budget.seconds / 4.0 {
         black_box(r.render(scene, world, &options));
+        warm += 1;
     }
-    let mut times = Vec::with_capacity(frames as usize);
+    let mut times = Vec::new();
     let mut stats = Stats::default();
-    for _ in 0..frames {
-        let start = Instant::now();
+    let start = Instant::now();
+    while times.len() < MAX_FRAMES
+        && (times.len() < budget.frames as usize || start.elapsed().as_secs_f64() < budget.seconds)
+    {
+        let frame_start = Instant::now();
         let (frame, st) = r.render(scene, world, &options);
-        times.push(start.elapsed().as_secs_f64() * 1e3);
+        times.push(frame_start.elapsed().as_secs_f64() * 1e3);
         black_box(frame);
         stats = st;
     }
@@ -267,6 +337,7 @@ fn measure(r: &mut Renderer, scene: &Scene, world: &World, warmup: u32, frames: 
         pixels: u64::from(scene.width) * u64::from(scene.height),
         median_ms: median(&times),
         min_ms: times[0],
+        frames: times.len(),
         place_ms: 0.0,
         stats,
     }
@@ -297,9 +368,11 @@ fn print_table(axis: Axis, shading: Shading, rows: &[Row]) {
     }
     println!(
         "| setting | triangles | drawn | pixels | samples tested | median ms | min ms \
-         | ns per triangle | ns per pixel | local exponent | place ms |"
+         | ns per triangle | ns per pixel | local exponent | frames | place ms |"
     );
-    println!("| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |");
+    println!(
+        "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"
+    );
     for (k, r) in rows.iter().enumerate() {
         let local = match k.checked_sub(1).map(|j| &rows[j]) {
             Some(p) => format!(
@@ -309,7 +382,7 @@ fn print_table(axis: Axis, shading: Shading, rows: &[Row]) {
             None => "-".to_string(),
         };
         println!(
-            "| {} | {} | {} | {} | {} | {:.2} | {:.2} | {:.1} | {:.2} | {local} | {:.0} |",
+            "| {} | {} | {} | {} | {} | {:.2} | {:.2} | {:.1} | {:.2} | {local} | {} | {:.0} |",
             r.setting,
             group(r.triangles),
             group(r.stats.drawn),
@@ -319,24 +392,30 @@ fn print_table(axis: Axis, shading: Shading, rows: &[Row]) {
             r.min_ms,
             r.median_ms * 1e6 / r.triangles as f64,
             r.median_ms * 1e6 / r.pixels as f64,
+            r.frames,
             r.place_ms
         );
     }
     println!();
     let pts: Vec<(f64, f64)> = rows.iter().map(|r| (axis.size(r), r.median_ms)).collect();
     let unit = axis.unit();
-    let logs: Vec<(f64, f64)> = pts.iter().map(|&(n, t)| (n.ln(), t.ln())).collect();
-    let all = slope(&logs);
-    let upper = (logs.len() > 2).then(|| slope(&logs[1..]));
-    print!(
-        "Growth exponent (least-squares slope of ln median time against ln {unit}s): \
-         {all:.2} over all {} points",
-        logs.len()
+    let exponents = |time: fn(&Row) -> f64| {
+        let logs: Vec<(f64, f64)> = rows
+            .iter()
+            .map(|r| (axis.size(r).ln(), time(r).ln()))
+            .collect();
+        let all = format!("{:.2} over all {} points", slope(&logs), logs.len());
+        match logs.len() {
+            0..=2 => all,
+            _ => format!("{all}, {:.2} without the smallest", slope(&logs[1..])),
+        }
+    };
+    println!(
+        "Growth exponent (least-squares slope of ln time against ln {unit}s): median \
+         {}; min {}.",
+        exponents(|r| r.median_ms),
+        exponents(|r| r.min_ms)
     );
-    match upper {
-        Some(u) => println!(", {u:.2} without the smallest."),
-        None => println!("."),
-    }
     let (a, b) = affine(&pts);
     let worst = pts
         .iter()
@@ -432,13 +511,14 @@ fn loadavg() -> String {
         .unwrap_or_else(|| "unknown".to_string())
 }
 
-/// Peak resident set size of this process (Linux `VmHWM`), or "unknown".
-fn peak_rss() -> String {
+/// A size of this process from /proc/self/status (Linux; `VmHWM:` is the
+/// peak resident set, `VmRSS:` the current one) in MiB, or "unknown".
+fn status_mib(key: &str) -> String {
     std::fs::read_to_string("/proc/self/status")
         .ok()
         .and_then(|s| {
             s.lines()
-                .find(|l| l.starts_with("VmHWM:"))
+                .find(|l| l.starts_with(key))
                 .and_then(|l| l.split_whitespace().nth(1)?.parse::<f64>().ok())
         })
         .map_or_else(
