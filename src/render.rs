@@ -49,6 +49,9 @@ pub struct Options {
     /// Reject a whole model whose bounding box is outside the clip volume
     /// (else each triangle by its vertices' outcodes).
     pub bounds_reject: bool,
+    /// Gouraud: light a triangle's vertices for the side it shows only
+    /// (else both sides, as its vertices' colours are defined).
+    pub one_side: bool,
 }
 
 impl Default for Options {
@@ -62,6 +65,7 @@ impl Default for Options {
             skip_terms: true,
             small_triangles: true,
             bounds_reject: true,
+            one_side: true,
         }
     }
 }
@@ -78,6 +82,7 @@ impl Options {
         skip_terms: false,
         small_triangles: false,
         bounds_reject: false,
+        one_side: false,
     };
 }
 
@@ -652,11 +657,15 @@ pub fn corner_from_eye(model: &WorldModel, corner: usize, eye: DVec3) -> DVec3 {
 /// faceted and phong the corner's `P - eye` (rounded to f32; small near the
 /// eye, wherever the model is), phong also its normal, gouraud its clamped
 /// colours (front and back) lit at `P - eye` in f64.
+///
+/// `side`: for gouraud, which side's colours to light (`None`: both; the
+/// other side's stay 0, for a triangle known to show only one side).
 fn corner_attrs(
     ctx: &ShadeContext<'_>,
     model: &WorldModel,
     corner: usize,
     face: u32,
+    side: Option<bool>,
 ) -> [f32; ATTRS] {
     let p = corner_from_eye(model, corner, ctx.eye);
     let p32 = p.as_vec3();
@@ -672,8 +681,12 @@ fn corner_attrs(
             let n = model.corner_normals[corner];
             let f = &model.faces[face as usize];
             let m = &model.materials[f.material as usize];
-            a[..3].copy_from_slice(&clamp01(ctx.phong_from_eye(p, n, m)).to_array());
-            a[3..].copy_from_slice(&clamp01(ctx.phong_from_eye(p, -n, m)).to_array());
+            if side != Some(true) {
+                a[..3].copy_from_slice(&clamp01(ctx.phong_from_eye(p, n, m)).to_array());
+            }
+            if side != Some(false) {
+                a[3..].copy_from_slice(&clamp01(ctx.phong_from_eye(p, -n, m)).to_array());
+            }
         }
     }
     a
@@ -787,6 +800,7 @@ fn build_setups(
         n_attrs: set.n_attrs,
         band_sample_rows,
         n_bands,
+        one_side: options.one_side,
     };
     set.chunks[..n_chunks]
         .par_iter_mut()
@@ -862,6 +876,8 @@ struct ChunkJob<'a> {
     n_attrs: usize,
     band_sample_rows: i64,
     n_bands: usize,
+    /// Gouraud: light only the side each triangle shows.
+    one_side: bool,
 }
 
 impl ChunkJob<'_> {
@@ -940,16 +956,22 @@ impl ChunkJob<'_> {
             }
             if tv[0].code | tv[1].code | tv[2].code == 0 {
                 let sv = tv.map(|v| v.screen());
-                let drawn = if n_attrs == 0 {
-                    self.push_triangle(out, sv, &[[0.0; ATTRS]; 3], mf.cull_back, draw)
-                } else {
+                // The attributes are made once the triangle is set up and
+                // not culled, and (gouraud, with `one_side`) for the side
+                // it shows only.
+                let one_side = self.one_side;
+                let drawn = self.push_triangle(out, sv, mf.cull_back, draw, |back| {
                     let mut a = [[0.0; ATTRS]; 3];
-                    for k in 0..3 {
-                        let raw = corner_attrs(ctx, model, tri.corners[k] as usize, tri.face);
-                        a[k] = raw.map(|x| f64::from(x) * sv[k].inv_w);
+                    if n_attrs > 0 {
+                        let side = one_side.then_some(back);
+                        for k in 0..3 {
+                            let raw =
+                                corner_attrs(ctx, model, tri.corners[k] as usize, tri.face, side);
+                            a[k] = raw.map(|x| f64::from(x) * sv[k].inv_w);
+                        }
                     }
-                    self.push_triangle(out, sv, &a, mf.cull_back, draw)
-                };
+                    a
+                });
                 if !drawn {
                     out.stats.rejected += 1;
                 }
@@ -957,7 +979,7 @@ impl ChunkJob<'_> {
             }
             let cv = [0, 1, 2].map(|k| ClipVertex {
                 clip: *self.clip_from_world * model.positions64[vi[k]].extend(1.0),
-                attrs: corner_attrs(ctx, model, tri.corners[k] as usize, tri.face),
+                attrs: corner_attrs(ctx, model, tri.corners[k] as usize, tri.face, None),
             });
             if clip_triangle(&cv, volume, &mut polygon) == ClipOutcome::Rejected {
                 out.stats.rejected += 1;
@@ -979,13 +1001,9 @@ impl ChunkJob<'_> {
             let mut any = false;
             for k in 1..polygon.len().min(9) - 1 {
                 let tri3 = [projected[0], projected[k], projected[k + 1]];
-                any |= self.push_triangle(
-                    out,
-                    tri3.map(|t| t.0),
-                    &tri3.map(|t| t.1),
-                    mf.cull_back,
-                    draw,
-                );
+                any |= self.push_triangle(out, tri3.map(|t| t.0), mf.cull_back, draw, |_| {
+                    tri3.map(|t| t.1)
+                });
             }
             if !any {
                 out.stats.rejected += 1;
@@ -1001,9 +1019,9 @@ impl ChunkJob<'_> {
         &self,
         out: &mut Chunk,
         sv: [ScreenVertex; 3],
-        attrs_over_w: &[[f64; ATTRS]; 3],
         cull_back: bool,
         draw: Draw,
+        attrs_over_w: impl FnOnce(bool) -> [[f64; ATTRS]; 3],
     ) -> bool {
         let Some(s) = setup(&sv, self.grid, draw.slot) else {
             return false;
@@ -1017,8 +1035,24 @@ impl ChunkJob<'_> {
             let px = sv.map(|t| t.x.to_px());
             let py = sv.map(|t| t.y.to_px());
             let basis = PlaneBasis::new(px, py);
+            let attrs = attrs_over_w(s.back());
+            // Gouraud with one side lit: the other side's planes are never
+            // read (the shader reads the side the setup shows).
+            let unread = if self.one_side && self.ctx.scene.shading == Shading::Gouraud {
+                if s.back() {
+                    0..3
+                } else {
+                    3..6
+                }
+            } else {
+                0..0
+            };
             for a in 0..self.n_attrs {
-                out.attrs.push(basis.plane(attrs_over_w.map(|t| t[a])));
+                out.attrs.push(if unread.contains(&a) {
+                    Plane::default()
+                } else {
+                    basis.plane(attrs.map(|t| t[a]))
+                });
             }
         }
         out.draws.push(draw);
