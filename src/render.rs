@@ -1245,11 +1245,16 @@ struct Surfaces<'a> {
 impl Surfaces<'_> {
     /// Perspective-correct value of attributes `k..k+3` of setup `id` at a
     /// point.
-    #[inline]
+    #[inline(always)]
     fn attr3(&self, id: u32, k: usize, px: f32, py: f32, inv_w: f32) -> Vec3 {
-        let a = &self.set.attrs(id)[k..k + 3];
-        Vec3::new(a[0].at(px, py), a[1].at(px, py), a[2].at(px, py)) / inv_w
+        attr3_of(&self.set.attrs(id)[k..k + 3], px, py, inv_w)
     }
+}
+
+/// Perspective-correct value of three attribute planes at a point.
+#[inline(always)]
+fn attr3_of(a: &[Plane], px: f32, py: f32, inv_w: f32) -> Vec3 {
+    Vec3::new(a[0].at(px, py), a[1].at(px, py), a[2].at(px, py)) / inv_w
 }
 
 /// Flat: one colour per face and side, computed the first time the face
@@ -1410,9 +1415,10 @@ impl<const PHONG: bool> Shader for PixelShader<'_, PHONG> {
         let d = self.s.set.draw(id);
         let ctx = self.s.ctx;
         let inv_w = setup.inv_w.at(px, py);
-        let p = self.s.attr3(id, 0, px, py, inv_w);
+        let attrs = self.s.set.attrs(id);
+        let p = attr3_of(&attrs[..3], px, py, inv_w);
         let interpolated = if PHONG {
-            self.s.attr3(id, 3, px, py, inv_w).normalize_or_zero()
+            attr3_of(&attrs[3..6], px, py, inv_w).normalize_or_zero()
         } else {
             Vec3::ZERO
         };
