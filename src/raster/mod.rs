@@ -133,17 +133,25 @@ pub fn setup(v: &[ScreenVertex; 3], grid: &Grid, tag: u32) -> Option<Setup> {
     let (cols, rows) = bounds(x, y, grid)?;
     let px = v.map(|p| p.x.to_px());
     let py = v.map(|p| p.y.to_px());
-    let inv_w = Plane::through(px, py, v.map(|p| p.inv_w));
     #[allow(clippy::cast_possible_truncation)]
-    Some(Setup {
+    let mut st = Setup {
         // The bit budget (fixed.rs) keeps grid coordinates below 2^29.
         x: x.map(|a| a as i32),
         y: y.map(|a| a as i32),
         rows,
         cols,
-        inv_w,
+        inv_w: Plane::default(),
         tag_back: (tag & !BACK) | if back { BACK } else { 0 },
-    })
+    };
+    // A triangle whose bounds hold a few samples (most of a dense mesh's
+    // far triangles) is tested against them now, exactly: if it covers
+    // none it is rejected before its plane is made or it is stored.
+    let few = (i64::from(cols.1 - cols.0) + 1) * (i64::from(rows.1 - rows.0) + 1) <= 4;
+    if few && !st.covers_any() {
+        return None;
+    }
+    st.inv_w = Plane::through(px, py, v.map(|p| p.inv_w));
+    Some(st)
 }
 
 /// The sample columns and rows a triangle's bounds hold, clipped to the
@@ -246,6 +254,19 @@ impl Setup {
             }
         }
         (lo <= hi).then_some((lo, hi))
+    }
+
+    /// Whether any sample of the bounds is inside (by the edge functions,
+    /// sample by sample: for bounds of a few samples).
+    pub fn covers_any(&self) -> bool {
+        let edges = self.edges();
+        (self.rows.0..=self.rows.1).any(|r| {
+            let yy = SUBPX * i64::from(r) + SUBPX / 2;
+            (self.cols.0..=self.cols.1).any(|c| {
+                let xx = SUBPX * i64::from(c) + SUBPX / 2;
+                edges.iter().all(|e| e.at(xx, yy) >= e.bias)
+            })
+        })
     }
 
     /// Whether sample (c, r) is inside, by the edge functions directly (the

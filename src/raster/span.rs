@@ -381,6 +381,30 @@ impl Band {
             }
             return;
         }
+        if coverage == Coverage::Auto
+            && setup.cols.0 == setup.cols.1
+            && setup.rows.0 == setup.rows.1
+        {
+            // One sample in the bounds (a dense mesh's far triangles).
+            let (c, r) = (i64::from(setup.cols.0), i64::from(setup.rows.0));
+            if r < self.row0 || r >= self.row0 + self.rows || !setup.covers(c, r) {
+                return;
+            }
+            let (px, py) = (grid.coord(c), grid.coord(r));
+            let z = plane.row(py) + plane.a * (px - plane.x0);
+            let k = usize::try_from(r - self.row0).unwrap_or(0) * cols
+                + usize::try_from(c).unwrap_or(0);
+            stats.tested += 1;
+            if z > self.depth[k] {
+                self.depth[k] = z;
+                self.id[k] = match lazy.as_mut() {
+                    Some(f) => f(px, py),
+                    None => id,
+                };
+                stats.written += 1;
+            }
+            return;
+        }
         let mut small = (coverage == Coverage::Auto && setup.is_small())
             .then(|| setup.small_start(&edges, *rows.start()));
         if let Some(e) = small {
@@ -633,7 +657,7 @@ mod tests {
         for samples in [1u32, 2] {
             let grid = Grid::new(40, 24, samples);
             for n in 0..3000 {
-                let size = [3.0, 6.0, 12.0, 40.0][n % 4];
+                let size = [0.8, 3.0, 6.0, 12.0, 40.0][n % 5];
                 let (cx, cy) = (rnd(44.0) - 2.0, rnd(28.0) - 2.0);
                 let mut tris = Vec::new();
                 for t in 0..4 {
