@@ -52,6 +52,10 @@ pub struct Options {
     /// Gouraud: light a triangle's vertices for the side it shows only
     /// (else both sides, as its vertices' colours are defined).
     pub one_side: bool,
+    /// Flat, one sample, colours straight into the frame: a front-facing
+    /// triangle's colour is computed at setup, where its face is read in
+    /// order anyway (else when it first wins a sample, a random access).
+    pub eager_front: bool,
 }
 
 impl Default for Options {
@@ -66,6 +70,7 @@ impl Default for Options {
             small_triangles: true,
             bounds_reject: true,
             one_side: true,
+            eager_front: true,
         }
     }
 }
@@ -83,6 +88,7 @@ impl Options {
         small_triangles: false,
         bounds_reject: false,
         one_side: false,
+        eager_front: false,
     };
 }
 
@@ -467,6 +473,7 @@ fn render_inner(
     let rows_per_band = band_rows(scene, options);
     let band_sample_rows = i64::from(rows_per_band) * i64::from(scene.samples);
     let n_bands = scene.height.div_ceil(rows_per_band) as usize;
+    let direct = direct_flat(scene, options, want_surfaces);
     build_setups(
         &ctx,
         &grid,
@@ -474,6 +481,7 @@ fn render_inner(
         options,
         band_sample_rows,
         n_bands,
+        direct && options.eager_front,
         scratch,
         &mut stats,
     );
@@ -499,6 +507,7 @@ fn render_inner(
         scene,
         options,
         rows_per_band,
+        direct,
         buffers: bands,
         ids: want_surfaces.then(|| {
             std::sync::Mutex::new(vec![
@@ -529,7 +538,7 @@ fn render_inner(
                 frame,
                 &mut stats,
             );
-            stats.faces_shaded = shader.computed.load(Ordering::Relaxed);
+            stats.faces_shaded += shader.computed.load(Ordering::Relaxed);
         }
         Shading::Faceted => {
             let shader = PixelShader::<false> { s: base };
@@ -727,6 +736,7 @@ fn build_setups(
     options: &Options,
     band_sample_rows: i64,
     n_bands: usize,
+    eager_front: bool,
     scratch: &mut Scratch,
     stats: &mut Stats,
 ) {
@@ -801,6 +811,7 @@ fn build_setups(
         band_sample_rows,
         n_bands,
         one_side: options.one_side,
+        eager_front,
     };
     set.chunks[..n_chunks]
         .par_iter_mut()
@@ -812,6 +823,7 @@ fn build_setups(
         stats.clipped += c.stats.clipped;
         stats.rejected += c.stats.rejected;
         stats.drawn += c.stats.drawn;
+        stats.faces_shaded += c.stats.faces_shaded;
     }
     scratch.model_frames = frames;
 }
@@ -878,6 +890,8 @@ struct ChunkJob<'a> {
     n_bands: usize,
     /// Gouraud: light only the side each triangle shows.
     one_side: bool,
+    /// Front-facing triangles carry their flat colour in their tag.
+    eager_front: bool,
 }
 
 impl ChunkJob<'_> {
@@ -1023,12 +1037,24 @@ impl ChunkJob<'_> {
         draw: Draw,
         attrs_over_w: impl FnOnce(bool) -> [[f64; ATTRS]; 3],
     ) -> bool {
-        let Some(s) = setup(&sv, self.grid, draw.slot) else {
+        let Some(mut s) = setup(&sv, self.grid, draw.slot) else {
             return false;
         };
         if cull_back && s.back() {
             out.stats.culled += 1;
             return true;
+        }
+        if self.eager_front && !s.back() && draw.slot < COLOUR_TAG {
+            let m = &self.ctx.world.models[draw.model as usize];
+            let f = &m.faces[draw.face as usize];
+            let ctx = self.ctx;
+            let c = clamp01(ctx.phong_from_eye(
+                f.centroid64 - ctx.eye,
+                f.unit_normal,
+                &m.materials[f.material as usize],
+            ));
+            s.set_tag(COLOUR_TAG | pack([to_u8(c.x), to_u8(c.y), to_u8(c.z)]));
+            out.stats.faces_shaded += 1;
         }
         let local = u32::try_from(out.setups.len()).unwrap_or(u32::MAX);
         if self.n_attrs > 0 {
@@ -1103,10 +1129,29 @@ struct Bands<'a> {
     scene: &'a Scene,
     options: &'a Options,
     rows_per_band: u32,
+    /// The direct flat path (see [`direct_flat`]).
+    direct: bool,
     /// Band buffers, one per worker thread.
     buffers: &'a [std::sync::Mutex<Band>],
     /// Per-sample winners of the whole grid, when asked for.
     ids: Option<std::sync::Mutex<Vec<u32>>>,
+}
+
+/// In a setup's tag: the rest is the triangle's packed colour (see
+/// [`Options::eager_front`]), not its face slot.
+const COLOUR_TAG: u32 = 1 << 30;
+
+/// Whether a frame takes the direct flat path: flat, one sample a pixel, no
+/// spheres, no per-sample winners asked for, deferred and lazy colours. Each
+/// sample's payload is then its colour (the visibility of a constant colour
+/// needs no second pass).
+fn direct_flat(scene: &Scene, options: &Options, want_ids: bool) -> bool {
+    scene.shading == Shading::Flat
+        && scene.samples == 1
+        && scene.spheres.is_empty()
+        && !want_ids
+        && options.deferred
+        && options.lazy_flat
 }
 
 /// An 8-bit colour as the direct path's payload: the bytes `R, G, B, 0` in
@@ -1134,12 +1179,7 @@ impl Bands<'_> {
         };
         // Flat with one sample a pixel: each sample's payload is its colour
         // (the visibility of a constant colour needs no second pass).
-        let direct = scene.shading == Shading::Flat
-            && scene.samples == 1
-            && self.spheres.is_empty()
-            && self.ids.is_none()
-            && self.options.deferred
-            && self.options.lazy_flat;
+        let direct = self.direct;
         let bg = clamp01(scene.background);
         let bg = [to_u8(bg.x), to_u8(bg.y), to_u8(bg.z)];
         let chunks = &set.chunks[..set.used];
@@ -1174,7 +1214,18 @@ impl Bands<'_> {
                     for &local in bin {
                         let setup = &chunk.setups[local as usize];
                         let id = first | local;
-                        if direct {
+                        if direct && setup.tag() & COLOUR_TAG != 0 {
+                            // Coloured at setup.
+                            band.draw::<S>(
+                                grid,
+                                setup,
+                                setup.tag() & !COLOUR_TAG,
+                                None,
+                                None,
+                                coverage,
+                                &mut st,
+                            );
+                        } else if direct {
                             let mut colour = |px: f32, py: f32| {
                                 looked_up += 1;
                                 pack(shader.shade_u8(id, px, py))
@@ -1511,6 +1562,7 @@ pub fn sample_geometry(scene: &Scene, world: &World) -> Vec<Option<SampleGeometr
         &Options::NO_SHORTCUTS,
         n_rows,
         1,
+        false,
         &mut scratch,
         &mut Stats::default(),
     );
@@ -1529,6 +1581,7 @@ pub fn sample_geometry(scene: &Scene, world: &World) -> Vec<Option<SampleGeometr
             &Options::NO_SHORTCUTS,
             n_rows,
             1,
+            false,
             &mut g,
             &mut Stats::default(),
         );

@@ -189,6 +189,12 @@ impl Setup {
         self.tag_back & !BACK
     }
 
+    /// Replaces the tag (below 2^31), keeping the side.
+    #[inline]
+    pub fn set_tag(&mut self, tag: u32) {
+        self.tag_back = (self.tag_back & BACK) | (tag & !BACK);
+    }
+
     /// The three edges with their top-left bias.
     #[inline(always)]
     pub fn edges(&self) -> [Edge; 3] {
