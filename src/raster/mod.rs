@@ -118,9 +118,8 @@ impl Grid {
 /// that rejection is exact, since such a triangle can cover nothing.
 pub fn setup(v: &[ScreenVertex; 3], grid: &Grid, tag: u32) -> Option<Setup> {
     let s = i64::from(grid.samples);
-    let sx = v.map(|p| p.x.0);
-    let sy = v.map(|p| p.y.0);
-    let (mut x, mut y) = (sx.map(|a| a * s), sy.map(|a| a * s));
+    let mut x = [v[0].x.0 * s, v[1].x.0 * s, v[2].x.0 * s];
+    let mut y = [v[0].y.0 * s, v[1].y.0 * s, v[2].y.0 * s];
     let area2 = signed_area2(x, y);
     if area2 == 0 {
         return None;
@@ -131,8 +130,8 @@ pub fn setup(v: &[ScreenVertex; 3], grid: &Grid, tag: u32) -> Option<Setup> {
         y.swap(1, 2);
     }
     let (cols, rows) = bounds(x, y, grid)?;
-    let px = v.map(|p| p.x.to_px());
-    let py = v.map(|p| p.y.to_px());
+    let px = [v[0].x.to_px(), v[1].x.to_px(), v[2].x.to_px()];
+    let py = [v[0].y.to_px(), v[1].y.to_px(), v[2].y.to_px()];
     #[allow(clippy::cast_possible_truncation)]
     let mut st = Setup {
         // The bit budget (fixed.rs) keeps grid coordinates below 2^29.
@@ -150,7 +149,7 @@ pub fn setup(v: &[ScreenVertex; 3], grid: &Grid, tag: u32) -> Option<Setup> {
     if few && !st.covers_any() {
         return None;
     }
-    st.inv_w = Plane::through(px, py, v.map(|p| p.inv_w));
+    st.inv_w = Plane::through(px, py, [v[0].inv_w, v[1].inv_w, v[2].inv_w]);
     Some(st)
 }
 
@@ -208,7 +207,8 @@ impl Setup {
         let (dx, dy) = (i64::from(self.x[j]) - ax, i64::from(self.y[j]) - ay);
         // With positive area and y down, the inside is to the right of each
         // edge: a top edge runs right (dy = 0, dx > 0), a left edge runs up.
-        let top_left = (dy == 0 && dx > 0) || dy < 0;
+        // Non-short-circuit `|` and `&`: no branches in a hot path.
+        let top_left = (dy < 0) | ((dy == 0) & (dx > 0));
         Edge {
             ax,
             ay,
