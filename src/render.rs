@@ -376,8 +376,10 @@ struct Scratch {
     set: Frameset,
     /// One band buffer per worker thread.
     bands: Vec<std::sync::Mutex<Band>>,
-    /// Flat colours, per face slot and side.
+    /// Flat colours, per face slot and side (`generation << 24 | RGB`).
     flat: Vec<std::sync::atomic::AtomicU32>,
+    /// This frame's generation of `flat`, 1..=255.
+    flat_gen: u8,
     /// Supersampled flat colours, per face slot and side.
     flat_floats: Vec<OnceLock<Vec3>>,
     /// The lights seen from the eye.
@@ -495,6 +497,7 @@ fn render_inner(
         set,
         bands,
         flat,
+        flat_gen,
         flat_floats,
         ..
     } = scratch;
@@ -520,16 +523,26 @@ fn render_inner(
     match scene.shading {
         Shading::Flat => {
             let slots: usize = world.models.iter().map(|m| m.faces.len()).sum();
-            flat.resize_with(slots * 2, Default::default);
-            for cell in flat.iter_mut() {
-                *cell.get_mut() = 0;
+            // A cell holds `generation << 24 | RGB`: only this frame's
+            // generation is valid, so the cells are zeroed only when the
+            // generation wraps (every 255 frames) or their number changes.
+            *flat_gen = *flat_gen % 255 + 1;
+            if *flat_gen == 1 || flat.len() != slots * 2 {
+                flat.clear();
+                flat.resize_with(slots * 2, Default::default);
+                *flat_gen = 1;
             }
             let n_floats = if scene.samples > 1 { slots * 2 } else { 0 };
             flat_floats.resize_with(n_floats, OnceLock::new);
             for cell in flat_floats.iter_mut() {
                 cell.take();
             }
-            let shader = FlatShader::new(base, &flat[..slots * 2], &flat_floats[..n_floats]);
+            let shader = FlatShader::new(
+                base,
+                &flat[..slots * 2],
+                u32::from(*flat_gen),
+                &flat_floats[..n_floats],
+            );
             if !options.lazy_flat {
                 shader.precompute_all();
             }
@@ -1318,14 +1331,18 @@ struct FlatShader<'a> {
     /// Clamped colours, only when supersampling (else empty).
     floats: &'a [OnceLock<Vec3>],
     computed: AtomicU64,
+    /// The frame's generation: a cell whose top byte differs is stale.
+    generation: u32,
 }
 
 impl<'a> FlatShader<'a> {
-    /// `bytes` holds two zeroed cells per face slot, `floats` as many empty
-    /// cells when supersampling, else none.
+    /// `bytes` holds two cells per face slot, none of generation
+    /// `generation` (1..=255); `floats` as many empty cells when
+    /// supersampling, else none.
     fn new(
         s: Surfaces<'a>,
         bytes: &'a [std::sync::atomic::AtomicU32],
+        generation: u32,
         floats: &'a [OnceLock<Vec3>],
     ) -> Self {
         FlatShader {
@@ -1333,6 +1350,7 @@ impl<'a> FlatShader<'a> {
             bytes,
             floats,
             computed: AtomicU64::new(0),
+            generation,
         }
     }
 
@@ -1383,16 +1401,16 @@ impl<'a> FlatShader<'a> {
     fn colour_bytes_with(&self, slot: u32, back: bool, draw: impl FnOnce() -> Draw) -> [u8; 3] {
         let cell = &self.bytes[slot as usize * 2 + usize::from(back)];
         let v = cell.load(Ordering::Relaxed);
-        let v = if v != 0 {
+        let v = if v >> 24 == self.generation {
             v
         } else {
             let c = self.compute(draw(), back);
-            let packed = 0x0100_0000
+            let packed = (self.generation << 24)
                 | (u32::from(to_u8(c.x)) << 16)
                 | (u32::from(to_u8(c.y)) << 8)
                 | u32::from(to_u8(c.z));
             if cell
-                .compare_exchange(0, packed, Ordering::Relaxed, Ordering::Relaxed)
+                .compare_exchange(v, packed, Ordering::Relaxed, Ordering::Relaxed)
                 .is_ok()
             {
                 self.computed.fetch_add(1, Ordering::Relaxed);

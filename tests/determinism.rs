@@ -174,3 +174,70 @@ fn deferred_shading_shades_each_visible_sample_once_and_flat_only_winning_faces(
         );
     }
 }
+
+#[test]
+fn a_renderer_reused_for_many_frames_gives_each_frame_its_own_bytes() {
+    // One renderer for more frames than the flat colour cache has
+    // generations (255). Frame 0 sees the torus from one side under one
+    // light; frames 1 to 254 from another side; frame 255 (the first
+    // generation again) from the first side under another light: a colour
+    // left from frame 0 would show there. Every frame must equal a fresh
+    // render of its scene, with colours made at setup and without.
+    use scanline::frame::Frame;
+    use scanline::render::{Loaded, Renderer, World};
+    let text = std::fs::read_to_string(common::models().join("torus.obj")).unwrap();
+    let scene = |eye: &str, x: f32| {
+        format!(
+            "width = 48\nheight = 36\nshading = \"flat\"\nbackground = [0.1, 0.2, 0.3]\n\
+             [camera]\neye = {eye}\n[[light]]\nposition = [{x}, 2, 3]\n[[model]]\npath = \"m.obj\"\n"
+        )
+    };
+    let scenes = [
+        scene("[0, 0, 4]", -3.0),
+        scene("[0, 0, -4]", 1.0),
+        scene("[0, 0, 4]", 4.0),
+    ];
+    let dir = SceneDir::new(&[
+        ("m.obj", &text),
+        ("0.toml", &scenes[0]),
+        ("1.toml", &scenes[1]),
+        ("2.toml", &scenes[2]),
+    ]);
+    let loaded: Vec<Loaded> = ["0.toml", "1.toml", "2.toml"]
+        .iter()
+        .map(|f| dir.load(f))
+        .collect();
+    let worlds: Vec<World> = loaded.iter().map(|l| World::new(l, false)).collect();
+    for eager_front in [false, true] {
+        let options = Options {
+            eager_front,
+            ..Options::default()
+        };
+        let fresh: Vec<Frame> = loaded
+            .iter()
+            .zip(&worlds)
+            .map(|(l, w)| Renderer::new(1).render(&l.scene, w, &options).0)
+            .collect();
+        assert_ne!(fresh[0], fresh[2], "the light moved");
+        let mut renderer = Renderer::new(2);
+        let mut frame = Frame::new(0, 0);
+        for k in 0..300 {
+            let i = match k {
+                0 => 0,
+                255.. => {
+                    if k % 2 == 1 {
+                        2
+                    } else {
+                        0
+                    }
+                }
+                _ => 1,
+            };
+            renderer.render_into(&loaded[i].scene, &worlds[i], &options, &mut frame);
+            assert_eq!(
+                frame, fresh[i],
+                "frame {k} (scene {i}, eager_front {eager_front})"
+            );
+        }
+    }
+}
