@@ -14,7 +14,7 @@ pub mod plane;
 pub mod span;
 
 use fixed::{ceil_div, floor_div, SubPx, SUBPX};
-use plane::Plane;
+use plane::{Plane, PlaneBasis};
 
 /// A projected vertex: snapped pixel position, `1/w`, attributes over `w`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -47,9 +47,10 @@ impl Edge {
     }
 }
 
-/// What the rasterizer keeps of a triangle: 64 bytes, so that a frame's
+/// What the rasterizer keeps of a triangle: 68 bytes, so that a frame's
 /// setups stream through the cache. The edges are rebuilt from the
-/// vertices where they are used (a few integer operations).
+/// vertices where they are used (a few integer operations); a tiny
+/// triangle's coverage is kept (`cover`), made once at setup.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Setup {
     /// Snapped vertex x in grid units (1/256 sample), in the order that
@@ -66,6 +67,10 @@ pub struct Setup {
     /// The caller's tag (below 2^31: the renderer's face slot), with the
     /// top bit set for a back face (clockwise on screen).
     pub tag_back: u32,
+    /// For a [`Setup::is_tiny`] triangle, its coverage: [`Setup::tiny_mask`]
+    /// (never 0: a tiny triangle that covers nothing is not set up); 0 for
+    /// every other.
+    pub cover: u32,
 }
 
 /// The top bit of [`Setup::tag_back`].
@@ -130,8 +135,6 @@ pub fn setup(v: &[ScreenVertex; 3], grid: &Grid, tag: u32) -> Option<Setup> {
         y.swap(1, 2);
     }
     let (cols, rows) = bounds(x, y, grid)?;
-    let px = [v[0].x.to_px(), v[1].x.to_px(), v[2].x.to_px()];
-    let py = [v[0].y.to_px(), v[1].y.to_px(), v[2].y.to_px()];
     #[allow(clippy::cast_possible_truncation)]
     let mut st = Setup {
         // The bit budget (fixed.rs) keeps grid coordinates below 2^29.
@@ -141,15 +144,19 @@ pub fn setup(v: &[ScreenVertex; 3], grid: &Grid, tag: u32) -> Option<Setup> {
         cols,
         inv_w: Plane::default(),
         tag_back: (tag & !BACK) | if back { BACK } else { 0 },
+        cover: 0,
     };
     // A triangle whose bounds hold a few samples (most of a dense mesh's
     // far triangles) is tested against them now, exactly: if it covers
     // none it is rejected before its plane is made or it is stored.
-    let few = (i64::from(cols.1 - cols.0) + 1) * (i64::from(rows.1 - rows.0) + 1) <= 4;
-    if few && !st.covers_any() {
-        return None;
+    if st.is_tiny() {
+        st.cover = st.tiny_mask();
+        if st.cover == 0 {
+            return None;
+        }
     }
-    st.inv_w = Plane::through(px, py, [v[0].inv_w, v[1].inv_w, v[2].inv_w]);
+    st.inv_w =
+        PlaneBasis::from_snapped(v.map(|t| t.x.0), v.map(|t| t.y.0)).plane(v.map(|t| t.inv_w));
     Some(st)
 }
 
@@ -262,6 +269,80 @@ impl Setup {
         (lo <= hi).then_some((lo, hi))
     }
 
+    /// Whether the bounds hold at most [`TINY`] samples: such a triangle's
+    /// coverage is [`Setup::tiny_mask`], tested sample by sample.
+    #[inline(always)]
+    pub fn is_tiny(&self) -> bool {
+        let w = i64::from(self.cols.1) - i64::from(self.cols.0) + 1;
+        let h = i64::from(self.rows.1) - i64::from(self.rows.0) + 1;
+        w * h <= TINY
+    }
+
+    /// For a [`Setup::is_tiny`] triangle, which samples of its bounds are
+    /// inside: bit `k` for the sample [`Setup::tiny_sample`]`(k)`, the
+    /// bounds in row-major order. Exact (the edge functions in 64 bits,
+    /// as [`Setup::covers`]). 0 for a setup that is not tiny.
+    #[inline(always)]
+    pub fn tiny_mask(&self) -> u32 {
+        match self.cols.1 - self.cols.0 {
+            0 => self.tiny_mask_w::<1>(),
+            1 => self.tiny_mask_w::<2>(),
+            2 => self.tiny_mask_w::<3>(),
+            3 => self.tiny_mask_w::<4>(),
+            _ => 0,
+        }
+    }
+
+    /// [`Setup::tiny_mask`] for bounds `W` samples wide: each edge's
+    /// function (as [`Setup::edges`]) at the four lanes, or-ed so that a
+    /// lane is inside where no sign bit is set.
+    #[inline(always)]
+    fn tiny_mask_w<const W: i64>(&self) -> u32 {
+        let h = i64::from(self.rows.1) - i64::from(self.rows.0) + 1;
+        if W * h > TINY {
+            return 0;
+        }
+        let xx = SUBPX * i64::from(self.cols.0) + SUBPX / 2;
+        let yy = SUBPX * i64::from(self.rows.0) + SUBPX / 2;
+        let (x, y) = (self.x.map(i64::from), self.y.map(i64::from));
+        let mut lanes = [0i64; TINY as usize];
+        for (i, j) in [(0, 1), (1, 2), (2, 0)] {
+            let (dx, dy) = (x[j] - x[i], y[j] - y[i]);
+            let top_left = (dy < 0) | ((dy == 0) & (dx > 0));
+            let e0 = dx * (yy - y[i]) - dy * (xx - x[i]) - i64::from(!top_left);
+            let (col, row) = (-dy * SUBPX, dx * SUBPX);
+            for (k, lane) in (0i64..).zip(lanes.iter_mut()) {
+                // Lane k is sample (k % W, k / W) of the bounds.
+                *lane |= e0 + (k % W) * col + (k / W) * row;
+            }
+        }
+        let mut mask = 0u32;
+        for (k, lane) in (0i64..).zip(lanes) {
+            mask |= u32::from((lane >= 0) & (k < W * h)) << k;
+        }
+        mask
+    }
+
+    /// The sample column and row of bit `k` of [`Setup::tiny_mask`].
+    #[inline(always)]
+    pub fn tiny_sample(&self, k: u32) -> (i64, i64) {
+        // (k % w, k / w) for bounds w wide, without a division.
+        const LANE: [[(u8, u8); 4]; 4] = [
+            [(0, 0), (0, 1), (0, 2), (0, 3)],
+            [(0, 0), (1, 0), (0, 1), (1, 1)],
+            [(0, 0), (1, 0), (2, 0), (0, 1)],
+            [(0, 0), (1, 0), (2, 0), (3, 0)],
+        ];
+        let w = usize::try_from(self.cols.1 - self.cols.0)
+            .unwrap_or(0)
+            .min(3);
+        let (dc, dr) = LANE[w][(k & 3) as usize];
+        (
+            i64::from(self.cols.0) + i64::from(dc),
+            i64::from(self.rows.0) + i64::from(dr),
+        )
+    }
+
     /// Whether any sample of the bounds is inside (by the edge functions,
     /// sample by sample: for bounds of a few samples).
     pub fn covers_any(&self) -> bool {
@@ -322,6 +403,9 @@ impl SmallEdges {
     }
 }
 
+/// The most samples a [`Setup::is_tiny`] triangle's bounds hold.
+pub const TINY: i64 = 4;
+
 /// The bound (grid units, exclusive) on a small triangle's extent.
 const SMALL: i64 = 1 << 15;
 
@@ -335,6 +419,122 @@ mod tests {
             y: SubPx::snap(y),
             inv_w: 1.0,
         }
+    }
+
+    /// The setup of `v` over the whole grid, without any rejection: the
+    /// brute-force coverage that `setup` must agree with.
+    fn whole_grid(v: &[ScreenVertex; 3], grid: &Grid) -> Setup {
+        let s = i64::from(grid.samples);
+        let mut x = v.map(|t| (t.x.0 * s) as i32);
+        let mut y = v.map(|t| (t.y.0 * s) as i32);
+        if signed_area2(x.map(i64::from), y.map(i64::from)) < 0 {
+            x.swap(1, 2);
+            y.swap(1, 2);
+        }
+        Setup {
+            x,
+            y,
+            rows: (0, grid.rows as i32 - 1),
+            cols: (0, grid.cols as i32 - 1),
+            inv_w: Plane::default(),
+            tag_back: 0,
+            cover: 0,
+        }
+    }
+
+    #[test]
+    fn tiny_masks_and_rejections_match_brute_force() {
+        let mut seed = 777u64;
+        let mut rnd = |scale: f64| {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64 / (1u64 << 53) as f64) * scale
+        };
+        let (mut tiny, mut rejected, mut big_tiny, mut far) = (0, 0, 0, 0);
+        for samples in [1u32, 2, 3] {
+            let grid = Grid::new(12, 9, samples);
+            for n in 0..20000 {
+                // Sub-pixel to a few pixels, some across the grid's edges,
+                // some on exact sample centres (where the top-left rule
+                // decides).
+                // Every sixth: a long sliver reaching far off the grid, so
+                // that tiny bounds hold a triangle too big for 32 bits.
+                let size = [0.3, 0.8, 1.5, 3.0, 0.05, 1.0][n % 6];
+                let (cx, cy) = (rnd(16.0) - 2.0, rnd(13.0) - 2.0);
+                let mut corner = 0;
+                let v = [0; 3].map(|_| {
+                    let (mut x, mut y) = (cx + rnd(size), cy + rnd(size));
+                    if n % 6 == 5 {
+                        // One corner near the grid's top-left corner, two
+                        // far up and left of it.
+                        corner += 1;
+                        (x, y) = match corner {
+                            1 => (rnd(2.5) - 1.0, rnd(2.5) - 1.0),
+                            2 => (-150.0 - rnd(60.0), rnd(3.0) - 1.0),
+                            _ => (rnd(3.0) - 1.0, -150.0 - rnd(60.0)),
+                        };
+                    }
+                    if n % 7 == 0 {
+                        x = (x * 2.0).round() / 2.0;
+                        y = (y * 2.0).round() / 2.0;
+                    }
+                    ScreenVertex {
+                        x: SubPx::snap(x),
+                        y: SubPx::snap(y),
+                        inv_w: 1.0,
+                    }
+                });
+                let brute = whole_grid(&v, &grid);
+                let area = signed_area2(brute.x.map(i64::from), brute.y.map(i64::from));
+                let any =
+                    area != 0 && (0..grid.rows).any(|r| (0..grid.cols).any(|c| brute.covers(c, r)));
+                let Some(s) = setup(&v, &grid, 0) else {
+                    assert!(!any, "rejected but covers a sample: {v:?}");
+                    if n % 6 == 5 {
+                        far += 1;
+                    }
+                    rejected += 1;
+                    continue;
+                };
+                if !s.is_tiny() {
+                    assert_eq!(s.tiny_mask(), 0);
+                    assert_eq!(s.cover, 0);
+                    continue;
+                }
+                tiny += 1;
+                big_tiny += usize::from(!s.is_small());
+                let mask = s.tiny_mask();
+                assert_ne!(mask, 0, "a tiny setup that covers nothing: {v:?}");
+                assert_eq!(s.cover, mask);
+                let mut from_mask = std::collections::BTreeSet::new();
+                for k in 0..4 {
+                    if mask >> k & 1 != 0 {
+                        from_mask.insert(s.tiny_sample(k));
+                    }
+                }
+                let mut brute_set = std::collections::BTreeSet::new();
+                for r in 0..grid.rows {
+                    for c in 0..grid.cols {
+                        if brute.covers(c, r) {
+                            brute_set.insert((c, r));
+                        }
+                    }
+                }
+                assert_eq!(from_mask, brute_set, "{v:?}");
+            }
+        }
+        // The cases exercised both branches many times.
+        assert!(
+            tiny > 2000 && rejected > 2000,
+            "{tiny} tiny, {rejected} rejected"
+        );
+        // Tiny bounds of triangles reaching far off the grid (edge
+        // functions beyond 32 bits) were among them.
+        assert!(
+            big_tiny > 20,
+            "{big_tiny} tiny setups too big for 32 bits ({far})"
+        );
     }
 
     #[test]

@@ -72,6 +72,23 @@ impl PlaneBasis {
     pub fn new(x: [f64; 3], y: [f64; 3]) -> PlaneBasis {
         // A three-element sorting network by (x, y).
         let less = |i: usize, j: usize| x[i].total_cmp(&x[j]).then(y[i].total_cmp(&y[j])).is_lt();
+        Self::with_order(x, y, less)
+    }
+
+    /// [`PlaneBasis::new`] of snapped vertices given in 1/256 pixel
+    /// (`sx / 256` and `sy / 256` are the pixel coordinates, exactly): the
+    /// order is found on the integers, which is the order of the exact
+    /// pixel values, so the bits are those of `new`.
+    #[inline]
+    pub fn from_snapped(sx: [i64; 3], sy: [i64; 3]) -> PlaneBasis {
+        #[allow(clippy::cast_precision_loss)]
+        let px = |v: i64| v as f64 / 256.0;
+        let (x, y) = (sx.map(px), sy.map(px));
+        Self::with_order(x, y, |i, j| (sx[i], sy[i]) < (sx[j], sy[j]))
+    }
+
+    #[inline(always)]
+    fn with_order(x: [f64; 3], y: [f64; 3], less: impl Fn(usize, usize) -> bool) -> PlaneBasis {
         let (mut i0, mut i1, mut i2) = (0usize, 1usize, 2usize);
         if less(i1, i0) {
             std::mem::swap(&mut i0, &mut i1);
@@ -125,6 +142,33 @@ impl PlaneBasis {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn snapped_basis_has_the_bits_of_the_float_one() {
+        let mut seed = 5u64;
+        let mut rnd = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            // Small ranges so that equal coordinates (ties) are common.
+            (seed >> 40) as i64 % 2000 - 1000
+        };
+        for n in 0..20000 {
+            let k = if n % 2 == 0 { 1 } else { 300 };
+            let sx = [0; 3].map(|_| rnd() * k);
+            let sy = [0; 3].map(|_| if n % 3 == 0 { 7 } else { rnd() * k });
+            let v = [0; 3].map(|_| rnd() as f64 / 977.0);
+            let px = sx.map(|t| t as f64 / 256.0);
+            let py = sy.map(|t| t as f64 / 256.0);
+            let a = PlaneBasis::new(px, py).plane(v);
+            let b = PlaneBasis::from_snapped(sx, sy).plane(v);
+            assert_eq!(
+                [a.v0, a.a, a.b, a.x0, a.y0].map(f32::to_bits),
+                [b.v0, b.a, b.b, b.x0, b.y0].map(f32::to_bits),
+                "{sx:?} {sy:?}"
+            );
+        }
+    }
 
     #[test]
     fn plane_reproduces_its_vertices_and_is_order_independent() {

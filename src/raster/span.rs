@@ -336,6 +336,9 @@ impl Band {
     /// `lazy` gives the first time a sample passes, for a triangle whose
     /// payload is its colour. With `immediate`, shades each stored sample
     /// at once (the shortcut-off twin of deferred shading).
+    ///
+    /// A thin dispatch: each kind of triangle has its own loop, which
+    /// builds only what it needs.
     #[inline]
     #[allow(clippy::too_many_arguments)]
     pub fn draw<S: Shader>(
@@ -343,8 +346,66 @@ impl Band {
         grid: &Grid,
         setup: &Setup,
         id: u32,
-        mut lazy: Option<&mut dyn FnMut(f32, f32) -> u32>,
+        lazy: Option<&mut dyn FnMut(f32, f32) -> u32>,
         immediate: Option<&S>,
+        coverage: Coverage,
+        stats: &mut BandStats,
+    ) {
+        if let Some(shader) = immediate {
+            self.draw_immediate(grid, setup, id, shader, stats);
+        } else if coverage == Coverage::Auto && setup.is_tiny() {
+            self.draw_tiny(grid, setup, id, lazy, stats);
+        } else {
+            self.draw_rows(grid, setup, id, lazy, coverage, stats);
+        }
+    }
+
+    /// The shortcut-off twin: spans only, a shade a store.
+    #[inline(never)]
+    fn draw_immediate<S: Shader>(
+        &mut self,
+        grid: &Grid,
+        setup: &Setup,
+        id: u32,
+        shader: &S,
+        stats: &mut BandStats,
+    ) {
+        let edges = setup.edges();
+        let rows = self.rows_of(setup);
+        let plane = setup.inv_w;
+        let cols = usize::try_from(self.cols).unwrap_or(0);
+        for r in rows {
+            let Some((lo, hi)) = setup.span_with(&edges, r) else {
+                continue;
+            };
+            let py = grid.coord(r);
+            let row_depth = plane.row(py);
+            let base = usize::try_from(r - self.row0).unwrap_or(0) * cols;
+            let o = base + usize::try_from(lo).unwrap_or(0);
+            let n = usize::try_from(hi - lo + 1).unwrap_or(0);
+            stats.tested += n as u64;
+            for k in 0..n {
+                let c = lo + k as i64;
+                let z = plane.at_row(row_depth, grid.coord(c));
+                if z > self.depth[o + k] {
+                    self.depth[o + k] = z;
+                    self.id[o + k] = id;
+                    stats.written += 1;
+                    self.color[o + k] = shader.shade(id, grid.coord(c), py);
+                }
+            }
+        }
+    }
+
+    /// Every triangle that is not tiny: small ones scan their bounds
+    /// (four or eight lanes, or a row at a time), the rest by exact spans.
+    #[inline(never)]
+    fn draw_rows(
+        &mut self,
+        grid: &Grid,
+        setup: &Setup,
+        id: u32,
+        mut lazy: Option<&mut dyn FnMut(f32, f32) -> u32>,
         coverage: Coverage,
         stats: &mut BandStats,
     ) {
@@ -356,55 +417,6 @@ impl Band {
         // Until the lazy payload is known, winners take PENDING, replaced
         // in the same row once it is.
         let mut payload = if lazy.is_some() { None } else { Some(id) };
-        if let Some(shader) = immediate {
-            // The shortcut-off twin: spans only, a shade a store.
-            for r in rows {
-                let Some((lo, hi)) = setup.span_with(&edges, r) else {
-                    continue;
-                };
-                let py = grid.coord(r);
-                let row_depth = plane.row(py);
-                let base = usize::try_from(r - self.row0).unwrap_or(0) * cols;
-                let o = base + usize::try_from(lo).unwrap_or(0);
-                let n = usize::try_from(hi - lo + 1).unwrap_or(0);
-                stats.tested += n as u64;
-                for k in 0..n {
-                    let c = lo + k as i64;
-                    let z = plane.at_row(row_depth, grid.coord(c));
-                    if z > self.depth[o + k] {
-                        self.depth[o + k] = z;
-                        self.id[o + k] = id;
-                        stats.written += 1;
-                        self.color[o + k] = shader.shade(id, grid.coord(c), py);
-                    }
-                }
-            }
-            return;
-        }
-        if coverage == Coverage::Auto
-            && setup.cols.0 == setup.cols.1
-            && setup.rows.0 == setup.rows.1
-        {
-            // One sample in the bounds (a dense mesh's far triangles).
-            let (c, r) = (i64::from(setup.cols.0), i64::from(setup.rows.0));
-            if r < self.row0 || r >= self.row0 + self.rows || !setup.covers(c, r) {
-                return;
-            }
-            let (px, py) = (grid.coord(c), grid.coord(r));
-            let z = plane.row(py) + plane.a * (px - plane.x0);
-            let k = usize::try_from(r - self.row0).unwrap_or(0) * cols
-                + usize::try_from(c).unwrap_or(0);
-            stats.tested += 1;
-            if z > self.depth[k] {
-                self.depth[k] = z;
-                self.id[k] = match lazy.as_mut() {
-                    Some(f) => f(px, py),
-                    None => id,
-                };
-                stats.written += 1;
-            }
-            return;
-        }
         let mut small = (coverage == Coverage::Auto && setup.is_small())
             .then(|| setup.small_start(&edges, *rows.start()));
         if let Some(e) = small {
@@ -483,9 +495,56 @@ impl Band {
         }
     }
 
+    /// A [`Setup::is_tiny`] triangle: each covered sample of its bounds
+    /// depth-tested on its own.
+    #[inline(never)]
+    fn draw_tiny(
+        &mut self,
+        grid: &Grid,
+        setup: &Setup,
+        id: u32,
+        mut lazy: Option<&mut dyn FnMut(f32, f32) -> u32>,
+        stats: &mut BandStats,
+    ) {
+        let plane = setup.inv_w;
+        let cols = usize::try_from(self.cols).unwrap_or(0);
+        let mut payload = if lazy.is_some() { None } else { Some(id) };
+        // At most four samples in the bounds (a dense mesh's far
+        // triangles): each covered one is depth-tested on its own.
+        let mut mask = setup.cover;
+        while mask != 0 {
+            let (c, r) = setup.tiny_sample(mask.trailing_zeros());
+            mask &= mask - 1;
+            if r < self.row0 || r >= self.row0 + self.rows {
+                continue;
+            }
+            let (px, py) = (grid.coord(c), grid.coord(r));
+            let z = plane.row(py) + plane.a * (px - plane.x0);
+            let k = usize::try_from(r - self.row0).unwrap_or(0) * cols
+                + usize::try_from(c).unwrap_or(0);
+            let (Some(d), Some(i)) = (self.depth.get_mut(k), self.id.get_mut(k)) else {
+                continue;
+            };
+            stats.tested += 1;
+            if z > *d {
+                *d = z;
+                *i = match (payload, lazy.as_mut()) {
+                    (Some(p), _) => p,
+                    (None, Some(f)) => {
+                        let v = f(px, py);
+                        payload = Some(v);
+                        v
+                    }
+                    (None, None) => id,
+                };
+                stats.written += 1;
+            }
+        }
+    }
+
     /// The rows of a small triangle as blocks of `4 G` lanes from its first
     /// column (see [`Band::draw`]).
-    #[inline(always)]
+    #[inline(never)]
     #[allow(clippy::too_many_arguments)]
     fn draw_blocks<const G: usize>(
         &mut self,
