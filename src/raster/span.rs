@@ -142,6 +142,9 @@ fn as_f32(v: i32x4) -> f32x4 {
 }
 
 impl<const G: usize> Block<G> {
+    /// The lanes' terms, four at a time: `col * k` by additions, the
+    /// sample centre `(c + 0.5) * inv_samples` and the x term of the depth
+    /// by the same IEEE operations as the scalar loops (so the same bits).
     #[inline(always)]
     #[allow(clippy::cast_possible_truncation, clippy::cast_possible_wrap)]
     fn new(
@@ -152,28 +155,30 @@ impl<const G: usize> Block<G> {
         plane_a: f32,
         plane_x0: f32,
     ) -> Self {
+        let k0 = i32x4::new([0, 1, 2, 3]);
+        let steps = col.map(|c| {
+            let c2 = c.wrapping_add(c);
+            i32x4::new([0, c, c2, c2.wrapping_add(c)])
+        });
+        let (inv, a, x0, half) = (
+            f32x4::splat(inv_samples),
+            f32x4::splat(plane_a),
+            f32x4::splat(plane_x0),
+            f32x4::splat(0.5),
+        );
+        let n = i32x4::splat(len as i32);
         let mut lane_e = [[i32x4::ZERO; G]; 3];
         let mut lane_z = [f32x4::ZERO; G];
         let mut lane_mask = [i32x4::ZERO; G];
         for g in 0..G {
-            let mut e = [[0i32; 4]; 3];
-            let mut z = [0f32; 4];
-            let mut m = [0i32; 4];
-            for l in 0..4 {
-                let k = 4 * g + l;
-                for i in 0..3 {
-                    e[i][l] = col[i].wrapping_mul(k as i32);
-                }
-                #[allow(clippy::cast_precision_loss)]
-                let px = ((c_lo + k as i32) as f32 + 0.5) * inv_samples;
-                z[l] = plane_a * (px - plane_x0);
-                m[l] = if k < len { -1 } else { 0 };
-            }
+            let k = k0 + i32x4::splat(4 * g as i32);
             for i in 0..3 {
-                lane_e[i][g] = i32x4::new(e[i]);
+                // col * (4 g + l) = col * 4 g + col * l.
+                lane_e[i][g] = steps[i] + i32x4::splat(col[i].wrapping_mul(4 * g as i32));
             }
-            lane_z[g] = f32x4::new(z);
-            lane_mask[g] = i32x4::new(m);
+            let px = ((i32x4::splat(c_lo) + k).round_float() + half) * inv;
+            lane_z[g] = a * (px - x0);
+            lane_mask[g] = n.simd_gt(k);
         }
         Block {
             lane_e,
@@ -183,8 +188,10 @@ impl<const G: usize> Block<G> {
     }
 
     /// One row (`depth` and `ids` hold `4 G` samples): `e` is `E - bias`
-    /// at the row's first sample.
+    /// at the row's first sample. Adds each lane's tests and wins to
+    /// `tested` and `written` (as -1 a hit) and returns whether any won.
     #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
     fn row(
         &self,
         depth: &mut [f32],
@@ -192,14 +199,14 @@ impl<const G: usize> Block<G> {
         e: [i32; 3],
         row_depth: f32,
         payload: u32,
-    ) -> RowCount {
+        tested: &mut i32x4,
+        written: &mut i32x4,
+    ) -> bool {
         let (e0, e1, e2) = (i32x4::splat(e[0]), i32x4::splat(e[1]), i32x4::splat(e[2]));
         let rd = f32x4::splat(row_depth);
         #[allow(clippy::cast_possible_wrap)]
         let pv = i32x4::splat(payload as i32);
-        // Mask lanes are -1: subtracting counts them.
-        let mut tested = i32x4::ZERO;
-        let mut written = i32x4::ZERO;
+        let mut any = i32x4::ZERO;
         for (g, (d4, i4)) in depth
             .chunks_exact_mut(4)
             .zip(ids.chunks_exact_mut(4))
@@ -217,14 +224,12 @@ impl<const G: usize> Block<G> {
             #[allow(clippy::cast_sign_loss)]
             let new = win.select(pv, old).to_array().map(|v| v as u32);
             i4.copy_from_slice(&new);
-            tested -= inside;
-            written -= win;
+            // Mask lanes are -1: subtracting counts them.
+            *tested -= inside;
+            *written -= win;
+            any |= win;
         }
-        #[allow(clippy::cast_sign_loss)]
-        RowCount {
-            tested: tested.to_array().iter().sum::<i32>() as u32,
-            written: written.to_array().iter().sum::<i32>() as u32,
-        }
+        any.any()
     }
 }
 
@@ -561,6 +566,7 @@ impl Band {
         let lo = usize::try_from(setup.cols.0).unwrap_or(0);
         let mut payload = if lazy.is_some() { None } else { Some(id) };
         let mut o = usize::try_from(*rows.start() - self.row0).unwrap_or(0) * cols + lo;
+        let (mut tested, mut written) = (i32x4::ZERO, i32x4::ZERO);
         for r in rows {
             let py = grid.coord(r);
             let row_depth = setup.inv_w.row(py);
@@ -568,12 +574,11 @@ impl Band {
                 self.depth.get_mut(o..o + 4 * G),
                 self.id.get_mut(o..o + 4 * G),
             ) else {
-                return;
+                break;
             };
-            let n = block.row(depth, ids, e.start, row_depth, payload.unwrap_or(PENDING));
-            stats.tested += u64::from(n.tested);
-            stats.written += u64::from(n.written);
-            if payload.is_none() && n.written > 0 {
+            let p = payload.unwrap_or(PENDING);
+            let won = block.row(depth, ids, e.start, row_depth, p, &mut tested, &mut written);
+            if payload.is_none() && won {
                 if let Some(f) = lazy.as_mut() {
                     let v = f(grid.coord(i64::from(setup.cols.0)), py);
                     for i in ids.iter_mut() {
@@ -586,6 +591,11 @@ impl Band {
             }
             e.next_row();
             o += cols;
+        }
+        #[allow(clippy::cast_sign_loss)]
+        {
+            stats.tested += tested.to_array().iter().sum::<i32>() as u64;
+            stats.written += written.to_array().iter().sum::<i32>() as u64;
         }
     }
 
