@@ -381,6 +381,37 @@ impl Setup {
     }
 }
 
+impl Setup {
+    /// [`Setup::small_start`] made in 32-bit arithmetic from the vertices
+    /// (no 64-bit edges first): the same values, for a [`Setup::is_small`]
+    /// triangle and a row `r` of its bounds, where every difference and
+    /// product below is under 2^31.
+    #[inline(always)]
+    #[allow(clippy::cast_possible_truncation)]
+    pub fn small_edges(&self, r: i64) -> SmallEdges {
+        const S: i32 = SUBPX as i32;
+        let yy = (SUBPX * r + SUBPX / 2) as i32;
+        let xx = S.wrapping_mul(self.cols.0).wrapping_add(S / 2);
+        let mut e = SmallEdges {
+            start: [0; 3],
+            col: [0; 3],
+            row: [0; 3],
+        };
+        for (k, (i, j)) in [(0, 1), (1, 2), (2, 0)].into_iter().enumerate() {
+            let dx = self.x[j].wrapping_sub(self.x[i]);
+            let dy = self.y[j].wrapping_sub(self.y[i]);
+            let top_left = (dy < 0) | ((dy == 0) & (dx > 0));
+            e.start[k] = dx
+                .wrapping_mul(yy.wrapping_sub(self.y[i]))
+                .wrapping_sub(dy.wrapping_mul(xx.wrapping_sub(self.x[i])))
+                .wrapping_sub(i32::from(!top_left));
+            e.col[k] = dy.wrapping_mul(-S);
+            e.row[k] = dx.wrapping_mul(S);
+        }
+        e
+    }
+}
+
 /// 32-bit edge functions of a small triangle (see [`Setup::small_start`]).
 #[derive(Debug, Clone, Copy)]
 pub struct SmallEdges {
@@ -535,6 +566,48 @@ mod tests {
             big_tiny > 20,
             "{big_tiny} tiny setups too big for 32 bits ({far})"
         );
+    }
+
+    #[test]
+    fn small_edges_in_32_bits_equal_the_64_bit_ones() {
+        let mut seed = 4242u64;
+        let mut rnd = |scale: f64| {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64 / (1u64 << 53) as f64) * scale
+        };
+        let mut checked = 0;
+        for samples in [1u32, 4, 16] {
+            let grid = Grid::new(400, 300, samples);
+            for n in 0..3000 {
+                // Up to the 128-sample bound, some across the grid's edges.
+                let size = [2.0, 20.0, 127.0 / f64::from(samples)][n % 3];
+                let (cx, cy) = (rnd(420.0) - 10.0, rnd(320.0) - 10.0);
+                let v = [0; 3].map(|_| ScreenVertex {
+                    x: SubPx::snap(cx + rnd(size)),
+                    y: SubPx::snap(cy + rnd(size)),
+                    inv_w: 1.0,
+                });
+                let Some(s) = setup(&v, &grid, 0) else {
+                    continue;
+                };
+                if !s.is_small() {
+                    continue;
+                }
+                let edges = s.edges();
+                for r in i64::from(s.rows.0)..=i64::from(s.rows.1) {
+                    let (a, b) = (s.small_start(&edges, r), s.small_edges(r));
+                    assert_eq!(
+                        (a.start, a.col, a.row),
+                        (b.start, b.col, b.row),
+                        "{v:?} row {r}"
+                    );
+                    checked += 1;
+                }
+            }
+        }
+        assert!(checked > 10000, "{checked}");
     }
 
     #[test]

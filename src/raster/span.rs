@@ -414,30 +414,28 @@ impl Band {
         coverage: Coverage,
         stats: &mut BandStats,
     ) {
+        let cols = usize::try_from(self.cols).unwrap_or(0);
+        let small = coverage == Coverage::Auto && setup.is_small();
+        if small {
+            let len = usize::try_from(setup.cols.1 - setup.cols.0 + 1).unwrap_or(0);
+            let lo = usize::try_from(setup.cols.0).unwrap_or(0);
+            if len <= 4 && lo + 4 <= cols {
+                self.draw_small::<1>(grid, setup, id, lazy, stats);
+                return;
+            }
+            if len <= 8 && lo + 8 <= cols {
+                self.draw_small::<2>(grid, setup, id, lazy, stats);
+                return;
+            }
+        }
         let edges = setup.edges();
         let rows = self.rows_of(setup);
         let plane = setup.inv_w;
         let inv_s = grid.inv_samples;
-        let cols = usize::try_from(self.cols).unwrap_or(0);
         // Until the lazy payload is known, winners take PENDING, replaced
         // in the same row once it is.
         let mut payload = if lazy.is_some() { None } else { Some(id) };
-        let mut small = (coverage == Coverage::Auto && setup.is_small())
-            .then(|| setup.small_start(&edges, *rows.start()));
-        if let Some(e) = small {
-            let len = usize::try_from(setup.cols.1 - setup.cols.0 + 1).unwrap_or(0);
-            let lo = usize::try_from(setup.cols.0).unwrap_or(0);
-            if len <= 4 && lo + 4 <= cols {
-                let block = Block::<1>::new(e.col, setup.cols.0, len, inv_s, plane.a, plane.x0);
-                self.draw_blocks(grid, setup, &block, e, rows, id, lazy, stats);
-                return;
-            }
-            if len <= 8 && lo + 8 <= cols {
-                let block = Block::<2>::new(e.col, setup.cols.0, len, inv_s, plane.a, plane.x0);
-                self.draw_blocks(grid, setup, &block, e, rows, id, lazy, stats);
-                return;
-            }
-        }
+        let mut small = small.then(|| setup.small_edges(*rows.start()));
         for r in rows {
             let py = grid.coord(r);
             let row_depth = plane.row(py);
@@ -547,9 +545,35 @@ impl Band {
         }
     }
 
+    /// A small triangle at most `4 G` samples wide (whose rows fit in the
+    /// band's from its first column): its bounds as blocks of lanes.
+    #[inline(never)]
+    fn draw_small<const G: usize>(
+        &mut self,
+        grid: &Grid,
+        setup: &Setup,
+        id: u32,
+        lazy: Option<&mut dyn FnMut(f32, f32) -> u32>,
+        stats: &mut BandStats,
+    ) {
+        let rows = self.rows_of(setup);
+        let e = setup.small_edges(*rows.start());
+        let len = usize::try_from(setup.cols.1 - setup.cols.0 + 1).unwrap_or(0);
+        let plane = setup.inv_w;
+        let block = Block::<G>::new(
+            e.col,
+            setup.cols.0,
+            len,
+            grid.inv_samples,
+            plane.a,
+            plane.x0,
+        );
+        self.draw_blocks(grid, setup, &block, e, rows, id, lazy, stats);
+    }
+
     /// The rows of a small triangle as blocks of `4 G` lanes from its first
     /// column (see [`Band::draw`]).
-    #[inline(never)]
+    #[inline(always)]
     #[allow(clippy::too_many_arguments)]
     fn draw_blocks<const G: usize>(
         &mut self,
