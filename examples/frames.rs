@@ -23,6 +23,11 @@ fn main() {
     let mut frame = scanline::frame::Frame::new(0, 0);
     let options = Options {
         lazy_flat: std::env::var_os("FRAMES_EAGER").is_none(),
+        // FRAMES_BAND=N: bands of N pixel rows (0: the default).
+        band_rows: std::env::var("FRAMES_BAND")
+            .ok()
+            .and_then(|s| s.parse().ok())
+            .unwrap_or(0),
         ..Options::default()
     };
     r.render_into(&loaded.scene, &world, &options, &mut frame);
