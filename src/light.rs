@@ -205,9 +205,40 @@ pub fn light_terms(
     }
 }
 
+/// `diffuse + specular` of [`light_terms`] (the same operations in the same
+/// order, so the same bits), without the quantities only [`LightTerms`]
+/// reports: `R` and `R.V` are made only where the specular term is, and `v`
+/// is read only then.
+#[inline(always)]
+fn contribution(light: &EyeLight, p: DVec3, n: Vec3, v: Vec3, m: &Material, terms: Terms) -> Vec3 {
+    let (l, f_att) = match light.to {
+        ToLight::Point(pos) => {
+            let (l, d) = unit_and_length(pos - p);
+            let f_att = match light.constant_attenuation {
+                Some(f) => f,
+                #[allow(clippy::cast_possible_truncation)]
+                None => attenuation(light.attenuation, d as f32),
+            };
+            (l, f_att)
+        }
+        ToLight::Directional(l) => (l, 1.0),
+    };
+    let n_dot_l = n.dot(l);
+    let scale = f_att * light.intensity;
+    let diffuse = scale * m.kd * n_dot_l.max(0.0);
+    let specular = if terms.specular && n_dot_l > 0.0 {
+        let r_dot_v = reflect(l, n).dot(v);
+        scale * m.ks * r_dot_v.clamp(0.0, 1.0).powf(m.shininess)
+    } else {
+        Vec3::ZERO
+    };
+    diffuse + specular
+}
+
 /// `I` before clamping at the point `p = P - eye` with unit normal `n`,
 /// lit by `lights` (from [`eye_lights`] with the same eye): what every
-/// shader computes.
+/// shader computes. The sum of [`light_terms`]' `diffuse + specular` over
+/// the lights (bit for bit; `V` is made only if the specular term is).
 #[inline]
 pub fn phong_from_eye(
     p: DVec3,
@@ -217,11 +248,14 @@ pub fn phong_from_eye(
     lights: &[EyeLight],
     terms: Terms,
 ) -> Vec3 {
-    let v = view_vector(p);
+    let v = if terms.specular {
+        view_vector(p)
+    } else {
+        Vec3::ZERO
+    };
     let mut i = ambient * m.ka;
     for light in lights {
-        let t = light_terms(light, p, n, v, m, terms);
-        i += t.diffuse + t.specular;
+        i += contribution(light, p, n, v, m, terms);
     }
     i
 }

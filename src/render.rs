@@ -1503,6 +1503,77 @@ impl<const PHONG: bool> Shader for PixelShader<'_, PHONG> {
         }
         ctx.phong_from_eye(p.as_dvec3(), n, ctx.material(d))
     }
+
+    /// [`PixelShader::shade`] clamped and rounded at each sample of the
+    /// run, with the surface (setup, planes, face, material) looked up
+    /// once and each plane's row term made once: `Plane::at` is
+    /// `at_row(row(py), px)`, so every value has the same bits.
+    #[inline]
+    fn shade_run_u8(&self, id: u32, grid: &Grid, c0: i64, py: f32, out: &mut [u8]) {
+        let set = self.s.set;
+        let (chunk, i) = set.locate(id);
+        let n_attrs = set.n_attrs;
+        let (Some(setup), Some(d), Some(attrs)) = (
+            chunk.setups.get(i),
+            chunk.draws.get(i),
+            chunk.attrs.get(i * n_attrs..(i + 1) * n_attrs),
+        ) else {
+            return;
+        };
+        let ctx = self.s.ctx;
+        let model = &ctx.world.models[d.model as usize];
+        let m = &model.materials[d.material as usize];
+        let back = setup.back();
+        let face_n = || {
+            let n = model.faces[d.face as usize].unit_normal;
+            if back {
+                -n
+            } else {
+                n
+            }
+        };
+        // Faceted: one normal for the run.
+        let flat_n = if PHONG { Vec3::ZERO } else { face_n() };
+        let w = setup.inv_w;
+        let w_row = w.row(py);
+        let p_planes = [attrs[0], attrs[1], attrs[2]];
+        let p_rows = p_planes.map(|a| a.row(py));
+        let n_planes = if PHONG {
+            [attrs[3], attrs[4], attrs[5]]
+        } else {
+            [Plane::default(); 3]
+        };
+        let n_rows = n_planes.map(|a| a.row(py));
+        for (k, o) in out.chunks_exact_mut(3).enumerate() {
+            #[allow(clippy::cast_possible_wrap)]
+            let px = grid.coord(c0 + k as i64);
+            let inv_w = w.at_row(w_row, px);
+            let p = Vec3::new(
+                p_planes[0].at_row(p_rows[0], px),
+                p_planes[1].at_row(p_rows[1], px),
+                p_planes[2].at_row(p_rows[2], px),
+            ) / inv_w;
+            let n = if PHONG {
+                let interpolated = (Vec3::new(
+                    n_planes[0].at_row(n_rows[0], px),
+                    n_planes[1].at_row(n_rows[1], px),
+                    n_planes[2].at_row(n_rows[2], px),
+                ) / inv_w)
+                    .normalize_or_zero();
+                if interpolated == Vec3::ZERO {
+                    face_n()
+                } else if back {
+                    -interpolated
+                } else {
+                    interpolated
+                }
+            } else {
+                flat_n
+            };
+            let c = clamp01(ctx.phong_from_eye(p.as_dvec3(), n, m));
+            o.copy_from_slice(&[to_u8(c.x), to_u8(c.y), to_u8(c.z)]);
+        }
+    }
 }
 
 /// Gouraud: the clamped vertex colours (front and back), interpolated.
@@ -1517,6 +1588,39 @@ impl Shader for GouraudShader<'_> {
         let inv_w = setup.inv_w.at(px, py);
         self.s
             .attr3(id, if setup.back() { 3 } else { 0 }, px, py, inv_w)
+    }
+
+    /// [`GouraudShader::shade`] clamped and rounded at each sample of the
+    /// run, the planes looked up and their row terms made once (the same
+    /// bits: `Plane::at` is `at_row(row(py), px)`).
+    #[inline]
+    fn shade_run_u8(&self, id: u32, grid: &Grid, c0: i64, py: f32, out: &mut [u8]) {
+        let set = self.s.set;
+        let (chunk, i) = set.locate(id);
+        let n_attrs = set.n_attrs;
+        let Some(setup) = chunk.setups.get(i) else {
+            return;
+        };
+        let k0 = i * n_attrs + if setup.back() { 3 } else { 0 };
+        let Some(a) = chunk.attrs.get(k0..k0 + 3) else {
+            return;
+        };
+        let planes = [a[0], a[1], a[2]];
+        let rows = planes.map(|a| a.row(py));
+        let w = setup.inv_w;
+        let w_row = w.row(py);
+        for (k, o) in out.chunks_exact_mut(3).enumerate() {
+            #[allow(clippy::cast_possible_wrap)]
+            let px = grid.coord(c0 + k as i64);
+            let inv_w = w.at_row(w_row, px);
+            let v = Vec3::new(
+                planes[0].at_row(rows[0], px),
+                planes[1].at_row(rows[1], px),
+                planes[2].at_row(rows[2], px),
+            ) / inv_w;
+            let c = clamp01(v);
+            o.copy_from_slice(&[to_u8(c.x), to_u8(c.y), to_u8(c.z)]);
+        }
     }
 }
 

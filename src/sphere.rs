@@ -299,6 +299,18 @@ impl<S: Shader> Shader for WithSpheres<'_, S> {
     }
 
     #[inline]
+    fn shade_run_u8(&self, id: u32, grid: &Grid, c0: i64, py: f32, out: &mut [u8]) {
+        if (id as usize) < self.first_id {
+            return self.inner.shade_run_u8(id, grid, c0, py, out);
+        }
+        for (k, px) in out.chunks_exact_mut(3).enumerate() {
+            #[allow(clippy::cast_possible_wrap)]
+            let c = c0 + k as i64;
+            px.copy_from_slice(&self.shade_u8(id, grid.coord(c), py));
+        }
+    }
+
+    #[inline]
     fn shade(&self, id: u32, px: f32, py: f32) -> Vec3 {
         let i = id as usize;
         if i < self.first_id {

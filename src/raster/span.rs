@@ -39,6 +39,56 @@ pub trait Shader: Sync {
     fn constant_for(&self, _id: u32) -> bool {
         false
     }
+
+    /// The 8-bit colours of a run of samples of one sample row `py`, one
+    /// sample a pixel, all won by surface `id`: sample column `c0 + k`
+    /// into `out[3 k..3 k + 3]`. The same bytes as [`Shader::shade_u8`]
+    /// at each sample (the default calls it); a shader may look its
+    /// surface up once for the run.
+    #[inline]
+    fn shade_run_u8(&self, id: u32, grid: &Grid, c0: i64, py: f32, out: &mut [u8]) {
+        for (k, px) in out.chunks_exact_mut(3).enumerate() {
+            #[allow(clippy::cast_possible_wrap)]
+            let c = c0 + k as i64;
+            px.copy_from_slice(&self.shade_u8(id, grid.coord(c), py));
+        }
+    }
+}
+
+/// Fills `out` (whole pixels) with the colour `bytes`: the first pixel,
+/// then doubling copies.
+#[inline]
+fn fill_pixels(out: &mut [u8], bytes: [u8; 3]) {
+    let n = out.len() / 3 * 3;
+    if n == 0 {
+        return;
+    }
+    out[..3].copy_from_slice(&bytes);
+    let mut done = 3;
+    while done < n {
+        let k = done.min(n - done);
+        out.copy_within(..k, done);
+        done += k;
+    }
+}
+
+/// The first sample at or after `from` that some surface won, skipping
+/// background eight samples at a time.
+#[inline]
+fn next_won(ids: &[u32], from: usize) -> Option<usize> {
+    let rest = ids.get(from..)?;
+    let mut skipped = 0;
+    for chunk in rest.chunks_exact(8) {
+        // Every id is NONE (all ones) exactly where their AND is.
+        if chunk.iter().fold(NONE, |a, &b| a & b) != NONE {
+            break;
+        }
+        skipped += 8;
+    }
+    rest[skipped..]
+        .iter()
+        .position(|&i| i != NONE)
+        .map(|k| from + skipped + k)
 }
 
 /// The samples of a band of whole pixel rows: depth (`1/w`, 0 = nothing)
@@ -570,31 +620,49 @@ impl Band {
             to_u8(clamp01(background).z),
         ];
         if s == 1 && !immediate {
-            // One sample a pixel: shade straight to bytes; a run of pixels
-            // won by one constant-colour surface reuses its bytes.
+            // One sample a pixel: each row is filled with the background,
+            // then each run of samples won by one surface is shaded to
+            // bytes at once; a constant-colour surface reuses its bytes
+            // (also across a gap, until another surface is shaded).
+            let cols = usize::try_from(self.cols).unwrap_or(0);
+            if cols == 0 {
+                return;
+            }
+            let rows = usize::try_from(self.rows).unwrap_or(0);
             let mut last = (NONE, bg);
-            for r in 0..self.rows {
-                let py = grid.coord(self.row0 + r);
-                let ids = &self.id[usize::try_from(r * self.cols).unwrap_or(0)..]
-                    [..usize::try_from(self.cols).unwrap_or(0)];
-                let out =
-                    &mut rgb[usize::try_from(r * self.cols * 3).unwrap_or(0)..][..ids.len() * 3];
-                for (c, (&id, px)) in ids.iter().zip(out.chunks_exact_mut(3)).enumerate() {
-                    let bytes = if id == NONE {
-                        bg
-                    } else if id == last.0 {
-                        last.1
-                    } else {
+            for (r, (ids, out)) in self
+                .id
+                .chunks_exact(cols)
+                .zip(rgb.chunks_exact_mut(cols * 3))
+                .take(rows)
+                .enumerate()
+            {
+                #[allow(clippy::cast_possible_wrap)]
+                let py = grid.coord(self.row0 + r as i64);
+                fill_pixels(out, bg);
+                let mut from = 0;
+                while let Some(k) = next_won(ids, from) {
+                    let id = ids[k];
+                    let end = ids[k + 1..]
+                        .iter()
+                        .position(|&i| i != id)
+                        .map_or(cols, |e| k + 1 + e);
+                    let run = &mut out[3 * k..3 * end];
+                    #[allow(clippy::cast_possible_wrap)]
+                    let c = k as i64;
+                    if id == last.0 {
+                        fill_pixels(run, last.1);
+                    } else if shader.constant_for(id) {
                         *shaded += 1;
-                        let b = shader.shade_u8(id, grid.coord(c as i64), py);
-                        last = if shader.constant_for(id) {
-                            (id, b)
-                        } else {
-                            (NONE, bg)
-                        };
-                        b
-                    };
-                    px.copy_from_slice(&bytes);
+                        let b = shader.shade_u8(id, grid.coord(c), py);
+                        fill_pixels(run, b);
+                        last = (id, b);
+                    } else {
+                        *shaded += (end - k) as u64;
+                        shader.shade_run_u8(id, grid, c, py, run);
+                        last = (NONE, bg);
+                    }
+                    from = end;
                 }
             }
             return;
