@@ -21,6 +21,7 @@
 //! eye instead.
 
 use glam::{DVec3, Vec3};
+use wide::{f32x4, f64x4};
 
 use crate::scene::{Light, LightKind, Material};
 
@@ -248,6 +249,20 @@ pub fn phong_from_eye(
     lights: &[EyeLight],
     terms: Terms,
 ) -> Vec3 {
+    phong_from_eye_inline(p, n, m, ambient, lights, terms)
+}
+
+/// [`phong_from_eye`] inlined into its caller (a shader's loop over the
+/// samples of a run, where the material's and lights' loads are hoisted).
+#[inline(always)]
+pub fn phong_from_eye_inline(
+    p: DVec3,
+    n: Vec3,
+    m: &Material,
+    ambient: Vec3,
+    lights: &[EyeLight],
+    terms: Terms,
+) -> Vec3 {
     let v = if terms.specular {
         view_vector(p)
     } else {
@@ -258,6 +273,152 @@ pub fn phong_from_eye(
         i += contribution(light, p, n, v, m, terms);
     }
     i
+}
+
+/// `(u, d)` of [`unit_and_length`] in each of four lanes (`x`, `y`, `z`
+/// the vectors' components): the same operations lane by lane.
+#[inline(always)]
+fn unit_and_length_x4(x: f64x4, y: f64x4, z: f64x4) -> ([f32x4; 3], f64x4) {
+    let d = (x * x + y * y + z * z).sqrt();
+    // `d > 0 && d.is_finite()`: past `d > 0` (which NaN fails), finite
+    // is below infinity.
+    let ok = d.simd_gt(f64x4::ZERO) & d.simd_lt(f64x4::splat(f64::INFINITY));
+    let unit = |c: f64x4| {
+        #[allow(clippy::cast_possible_truncation)]
+        let a = ok.select(c / d, f64x4::ZERO).to_array().map(|v| v as f32);
+        f32x4::new(a)
+    };
+    ([unit(x), unit(y), unit(z)], d)
+}
+
+/// Up to four points to light together, by component and lane: `P - eye`
+/// (as interpolated, in f32), the unit normal (after the two-sided
+/// negation) and the material.
+#[derive(Clone, Copy)]
+pub struct Points4<'a> {
+    /// `p[axis][lane]`.
+    pub p: [[f32; 4]; 3],
+    /// `n[axis][lane]`.
+    pub n: [[f32; 4]; 3],
+    /// The materials.
+    pub m: [&'a Material; 4],
+}
+
+/// [`phong_from_eye`] at `p.as_dvec3()` of each of up to four points (lane
+/// `k`, `k < live`; the other lanes must hold a copy of a live lane's
+/// values, and call nothing): every lane does the scalar path's operations
+/// in its order and precision, and `powf` is the same call for each lane
+/// where the scalar path makes it, so each lane has the scalar path's
+/// bits. Returns `I` per channel and lane.
+#[inline(always)]
+pub fn phong_from_eye_x4(
+    points: &Points4<'_>,
+    live: usize,
+    ambient: Vec3,
+    lights: &[EyeLight],
+    terms: Terms,
+) -> [f32x4; 3] {
+    let f64s = |a: [f32; 4]| f64x4::new(a.map(f64::from));
+    let (px, py, pz) = (f64s(points.p[0]), f64s(points.p[1]), f64s(points.p[2]));
+    let n = points.n.map(f32x4::new);
+    let m = &points.m;
+    let one_material = m.iter().all(|x| std::ptr::eq(*x, m[0]));
+    let per_lane = |f: &dyn Fn(&Material) -> Vec3| -> [f32x4; 3] {
+        if one_material {
+            let v = f(m[0]);
+            [f32x4::splat(v.x), f32x4::splat(v.y), f32x4::splat(v.z)]
+        } else {
+            let v = m.map(|x| f(x));
+            [
+                f32x4::new(v.map(|v| v.x)),
+                f32x4::new(v.map(|v| v.y)),
+                f32x4::new(v.map(|v| v.z)),
+            ]
+        }
+    };
+    let ka = per_lane(&|x| x.ka);
+    let kd = per_lane(&|x| x.kd);
+    let ks = per_lane(&|x| x.ks);
+    let zero = f32x4::ZERO;
+    let v = if terms.specular {
+        unit_and_length_x4(-px, -py, -pz).0
+    } else {
+        [zero; 3]
+    };
+    let amb = ambient.to_array();
+    let mut i = [0, 1, 2].map(|c| f32x4::splat(amb[c]) * ka[c]);
+    for light in lights {
+        let (l, f_att) = match light.to {
+            ToLight::Point(pos) => {
+                let (l, d) = unit_and_length_x4(
+                    f64x4::splat(pos.x) - px,
+                    f64x4::splat(pos.y) - py,
+                    f64x4::splat(pos.z) - pz,
+                );
+                let f_att = match light.constant_attenuation {
+                    Some(f) => f32x4::splat(f),
+                    None => {
+                        let d = d.to_array();
+                        #[allow(clippy::cast_possible_truncation)]
+                        f32x4::new(
+                            [0, 1, 2, 3].map(|k| attenuation(light.attenuation, d[k] as f32)),
+                        )
+                    }
+                };
+                (l, f_att)
+            }
+            ToLight::Directional(l) => (
+                [f32x4::splat(l.x), f32x4::splat(l.y), f32x4::splat(l.z)],
+                f32x4::ONE,
+            ),
+        };
+        let n_dot_l = n[0] * l[0] + n[1] * l[1] + n[2] * l[2];
+        let is = light.intensity.to_array();
+        let scale = [0, 1, 2].map(|c| f_att * f32x4::splat(is[c]));
+        // `max(N.L, 0)` as the scalar path's `maxss`: N.L where it is above
+        // 0, else +0 (a -0 there gives a -0 diffuse term, to which the
+        // specular +0 is added: the same +0 either way).
+        let lit = n_dot_l.simd_gt(zero);
+        let clamped = lit.select(n_dot_l, zero);
+        let diffuse = [0, 1, 2].map(|c| scale[c] * kd[c] * clamped);
+        let mut specular = [zero; 3];
+        if terms.specular && lit.any() {
+            let two_ndl = f32x4::splat(2.0) * n_dot_l;
+            let r = [0, 1, 2].map(|c| two_ndl * n[c] - l[c]);
+            let r_dot_v = r[0] * v[0] + r[1] * v[1] + r[2] * v[2];
+            // `clamp(0, 1)`: below 0 is 0, above 1 is 1, else (NaN too) kept.
+            let c0 = r_dot_v.simd_lt(zero).select(zero, r_dot_v);
+            let c01 = c0.simd_gt(f32x4::ONE).select(f32x4::ONE, c0);
+            let base = c01.to_array();
+            let lit_lanes = lit.to_bitmask();
+            let mut pw = [0.0f32; 4];
+            for (k, (w, q)) in pw.iter_mut().zip(m).enumerate().take(live) {
+                if lit_lanes & (1 << k) != 0 {
+                    *w = base[k].powf(q.shininess);
+                }
+            }
+            let pw = f32x4::new(pw);
+            specular = [0, 1, 2].map(|c| lit.select(scale[c] * ks[c] * pw, zero));
+        }
+        for c in 0..3 {
+            i[c] += diffuse[c] + specular[c];
+        }
+    }
+    i
+}
+
+/// [`to_u8`] of [`clamp01`] in each lane: the same bytes.
+#[inline(always)]
+pub fn clamped_u8_x4(i: f32x4) -> [u8; 4] {
+    // `x > 0 ? min(x, 1) : 0`: `fast_min` is exact for the x > 0 it keeps
+    // (which are not NaN).
+    let c = i
+        .simd_gt(f32x4::ZERO)
+        .select(i.fast_min(f32x4::ONE), f32x4::ZERO);
+    // 255 c + 0.5 lies in [0.5, 255.5]: truncation is the cast's floor.
+    let b = (f32x4::splat(255.0) * c + f32x4::splat(0.5)).fast_trunc_int();
+    #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+    b.to_array().map(|v| v as u8)
 }
 
 /// `I` before clamping at world point `p` with unit normal `n`, seen from

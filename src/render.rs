@@ -13,12 +13,14 @@ use rayon::prelude::*;
 use crate::clip::{clip_triangle, ClipOutcome, ClipVertex, ClipVolume, ATTRS};
 use crate::error::{Result, Warning};
 use crate::frame::Frame;
-use crate::light::{clamp01, phong_from_eye, to_u8, EyeLight, Terms};
+use crate::light::{
+    clamp01, clamped_u8_x4, phong_from_eye, phong_from_eye_x4, to_u8, EyeLight, Points4, Terms,
+};
 use crate::mesh::Mesh;
 use crate::prepare::{prepare, FaceId, WorldModel};
 use crate::raster::fixed::SubPx;
 use crate::raster::plane::{Plane, PlaneBasis};
-use crate::raster::span::{Band, BandStats, Coverage, Shader, NONE};
+use crate::raster::span::{Band, BandStats, Coverage, Run, Shader, NONE};
 use crate::raster::{setup, Grid, ScreenVertex, Setup};
 use crate::scene::{Cull, Material, Scene, Shading};
 use crate::sphere;
@@ -1504,14 +1506,117 @@ impl<const PHONG: bool> Shader for PixelShader<'_, PHONG> {
         ctx.phong_from_eye(p.as_dvec3(), n, ctx.material(d))
     }
 
-    /// [`PixelShader::shade`] clamped and rounded at each sample of the
-    /// run, with the surface (setup, planes, face, material) looked up
-    /// once and each plane's row term made once: `Plane::at` is
-    /// `at_row(row(py), px)`, so every value has the same bits.
     #[inline]
     fn shade_run_u8(&self, id: u32, grid: &Grid, c0: i64, py: f32, out: &mut [u8]) {
+        #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+        let run = Run {
+            id,
+            start: c0 as u32,
+            end: (c0 as usize + out.len() / 3) as u32,
+        };
+        // The row's bytes from column 0, of which `out` is the run's part.
+        let mut lanes = Lanes::new(self.s.ctx);
+        self.gather(&mut lanes, grid, py, &run, out, 3 * run.start as usize);
+        lanes.flush(out);
+    }
+
+    /// [`PixelShader::shade`] clamped and rounded at each sample of the
+    /// runs, four samples lit at once ([`phong_from_eye_x4`]); each run's
+    /// surface (setup, planes, face, material) is looked up once and each
+    /// plane's row term made once (`Plane::at` is `at_row(row(py), px)`),
+    /// so every value has the scalar path's bits.
+    #[inline]
+    fn shade_runs_u8(&self, grid: &Grid, py: f32, runs: &[Run], out: &mut [u8]) {
+        let mut lanes = Lanes::new(self.s.ctx);
+        for run in runs {
+            self.gather(&mut lanes, grid, py, run, out, 0);
+        }
+        lanes.flush(out);
+    }
+}
+
+/// Up to four samples waiting to be lit together: their points and where
+/// their bytes go.
+struct Lanes<'a> {
+    ctx: &'a ShadeContext<'a>,
+    points: Points4<'a>,
+    at: [usize; 4],
+    live: usize,
+}
+
+impl<'a> Lanes<'a> {
+    fn new(ctx: &'a ShadeContext<'a>) -> Self {
+        const NOTHING: Material = Material::MODEL_DEFAULT;
+        Lanes {
+            ctx,
+            points: Points4 {
+                p: [[0.0; 4]; 3],
+                n: [[0.0; 4]; 3],
+                m: [&NOTHING; 4],
+            },
+            at: [0; 4],
+            live: 0,
+        }
+    }
+
+    /// Queues a sample whose bytes go to `out[at..at + 3]`, lighting the
+    /// four queued when full.
+    #[inline(always)]
+    fn push(&mut self, p: Vec3, n: Vec3, m: &'a Material, at: usize, out: &mut [u8]) {
+        let k = self.live & 3;
+        let q = &mut self.points;
+        (q.p[0][k], q.p[1][k], q.p[2][k]) = (p.x, p.y, p.z);
+        (q.n[0][k], q.n[1][k], q.n[2][k]) = (n.x, n.y, n.z);
+        q.m[k] = m;
+        self.at[k] = at;
+        self.live = k + 1;
+        if self.live == 4 {
+            self.flush(out);
+        }
+    }
+
+    /// Lights the queued samples and writes their bytes.
+    #[inline(always)]
+    fn flush(&mut self, out: &mut [u8]) {
+        let live = self.live;
+        if live == 0 {
+            return;
+        }
+        let q = &mut self.points;
+        for k in live..4 {
+            for a in 0..3 {
+                q.p[a][k] = q.p[a][0];
+                q.n[a][k] = q.n[a][0];
+            }
+            q.m[k] = q.m[0];
+        }
+        let ctx = self.ctx;
+        let [r, g, b] = phong_from_eye_x4(q, live, ctx.scene.ambient, &ctx.lights, ctx.terms)
+            .map(clamped_u8_x4);
+        for (k, &at) in self.at.iter().enumerate().take(live) {
+            if let Some(o) = out.get_mut(at..at + 3) {
+                o.copy_from_slice(&[r[k], g[k], b[k]]);
+            }
+        }
+        self.live = 0;
+    }
+}
+
+impl<'a, const PHONG: bool> PixelShader<'a, PHONG> {
+    /// Queues the samples of `run` (bytes at `out[3 (c - base)..]` for
+    /// column `c`... as `3 c - offset`).
+    #[inline(always)]
+    fn gather(
+        &self,
+        lanes: &mut Lanes<'a>,
+        grid: &Grid,
+        py: f32,
+        run: &Run,
+        out: &mut [u8],
+        offset: usize,
+    ) {
         let set = self.s.set;
-        let (chunk, i) = set.locate(id);
+        let (chunk, i) = set.locate(run.id);
         let n_attrs = set.n_attrs;
         let (Some(setup), Some(d), Some(attrs)) = (
             chunk.setups.get(i),
@@ -1520,7 +1625,7 @@ impl<const PHONG: bool> Shader for PixelShader<'_, PHONG> {
         ) else {
             return;
         };
-        let ctx = self.s.ctx;
+        let ctx: &'a ShadeContext<'a> = self.s.ctx;
         let model = &ctx.world.models[d.model as usize];
         let m = &model.materials[d.material as usize];
         let back = setup.back();
@@ -1544,9 +1649,8 @@ impl<const PHONG: bool> Shader for PixelShader<'_, PHONG> {
             [Plane::default(); 3]
         };
         let n_rows = n_planes.map(|a| a.row(py));
-        for (k, o) in out.chunks_exact_mut(3).enumerate() {
-            #[allow(clippy::cast_possible_wrap)]
-            let px = grid.coord(c0 + k as i64);
+        for c in run.start..run.end {
+            let px = grid.coord(i64::from(c));
             let inv_w = w.at_row(w_row, px);
             let p = Vec3::new(
                 p_planes[0].at_row(p_rows[0], px),
@@ -1570,8 +1674,7 @@ impl<const PHONG: bool> Shader for PixelShader<'_, PHONG> {
             } else {
                 flat_n
             };
-            let c = clamp01(ctx.phong_from_eye(p.as_dvec3(), n, m));
-            o.copy_from_slice(&[to_u8(c.x), to_u8(c.y), to_u8(c.z)]);
+            lanes.push(p, n, m, 3 * c as usize - offset, out);
         }
     }
 }

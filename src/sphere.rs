@@ -7,7 +7,7 @@
 
 use glam::{DVec3, Vec3};
 
-use crate::raster::span::{Band, BandStats, Shader, NONE};
+use crate::raster::span::{Band, BandStats, Run, Shader, NONE};
 use crate::raster::Grid;
 use crate::render::ShadeContext;
 use crate::scene::{Material, Scene};
@@ -296,6 +296,24 @@ impl<S: Shader> Shader for WithSpheres<'_, S> {
 
     fn constant_for(&self, id: u32) -> bool {
         (id as usize) < self.first_id && self.inner.constant_for(id)
+    }
+
+    #[inline]
+    fn shade_runs_u8(&self, grid: &Grid, py: f32, runs: &[Run], out: &mut [u8]) {
+        // Consecutive mesh runs go to the inner shader together.
+        let mut rest = runs;
+        while !rest.is_empty() {
+            let meshes = rest
+                .iter()
+                .position(|r| r.id as usize >= self.first_id)
+                .unwrap_or(rest.len());
+            self.inner.shade_runs_u8(grid, py, &rest[..meshes], out);
+            if let Some(sphere) = rest.get(meshes) {
+                let (a, b) = (3 * sphere.start as usize, 3 * sphere.end as usize);
+                self.shade_run_u8(sphere.id, grid, i64::from(sphere.start), py, &mut out[a..b]);
+            }
+            rest = rest.get(meshes + 1..).unwrap_or(&[]);
+        }
     }
 
     #[inline]

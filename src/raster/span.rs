@@ -53,7 +53,39 @@ pub trait Shader: Sync {
             px.copy_from_slice(&self.shade_u8(id, grid.coord(c), py));
         }
     }
+
+    /// [`Shader::shade_run_u8`] for several runs of one sample row `py`
+    /// (one sample a pixel): run `(id, start, end)` covers sample columns
+    /// `start..end` of the row, whose bytes `out` holds (3 a sample). The
+    /// runs do not overlap. A shader may light the samples of several runs
+    /// together; the default shades run by run.
+    #[inline]
+    fn shade_runs_u8(&self, grid: &Grid, py: f32, runs: &[Run], out: &mut [u8]) {
+        for run in runs {
+            self.shade_run_u8(
+                run.id,
+                grid,
+                i64::from(run.start),
+                py,
+                &mut out[3 * run.start as usize..3 * run.end as usize],
+            );
+        }
+    }
 }
+
+/// Sample columns `start..end` of a row, all won by surface `id`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Run {
+    /// The winner.
+    pub id: u32,
+    /// First column.
+    pub start: u32,
+    /// One past the last column.
+    pub end: u32,
+}
+
+/// Runs a row's resolve gathers before handing them to the shader.
+const RUNS: usize = 64;
 
 /// Fills `out` (whole pixels) with the colour `bytes`: the first pixel,
 /// then doubling copies.
@@ -641,6 +673,8 @@ impl Band {
                 let py = grid.coord(self.row0 + r as i64);
                 fill_pixels(out, bg);
                 let mut from = 0;
+                let mut runs = [Run::default(); RUNS];
+                let mut n_runs = 0;
                 while let Some(k) = next_won(ids, from) {
                     let id = ids[k];
                     let end = ids[k + 1..]
@@ -659,11 +693,23 @@ impl Band {
                         last = (id, b);
                     } else {
                         *shaded += (end - k) as u64;
-                        shader.shade_run_u8(id, grid, c, py, run);
+                        #[allow(clippy::cast_possible_truncation)]
+                        let r = Run {
+                            id,
+                            start: k as u32,
+                            end: end as u32,
+                        };
+                        runs[n_runs] = r;
+                        n_runs += 1;
+                        if n_runs == RUNS {
+                            shader.shade_runs_u8(grid, py, &runs, out);
+                            n_runs = 0;
+                        }
                         last = (NONE, bg);
                     }
                     from = end;
                 }
+                shader.shade_runs_u8(grid, py, &runs[..n_runs], out);
             }
             return;
         }
