@@ -9,6 +9,7 @@ use std::sync::OnceLock;
 
 use glam::{DMat4, DVec3, DVec4, Vec3};
 use rayon::prelude::*;
+use wide::f32x4;
 
 use crate::clip::{clip_triangle, ClipOutcome, ClipVertex, ClipVolume, ATTRS};
 use crate::error::{Result, Warning};
@@ -1641,12 +1642,13 @@ impl<'a, const PHONG: bool> PixelShader<'a, PHONG> {
         let flat_n = if PHONG { Vec3::ZERO } else { face_n() };
         let w = setup.inv_w;
         let w_row = w.row(py);
-        let p_planes = [attrs[0], attrs[1], attrs[2]];
+        let Some(&p_planes) = attrs.first_chunk::<3>() else {
+            return;
+        };
         let p_rows = p_planes.map(|a| a.row(py));
-        let n_planes = if PHONG {
-            [attrs[3], attrs[4], attrs[5]]
-        } else {
-            [Plane::default(); 3]
+        let n_planes = match attrs.get(3..).and_then(<[Plane]>::first_chunk::<3>) {
+            Some(&a) if PHONG => a,
+            _ => [Plane::default(); 3],
         };
         let n_rows = n_planes.map(|a| a.row(py));
         for c in run.start..run.end {
@@ -1658,12 +1660,19 @@ impl<'a, const PHONG: bool> PixelShader<'a, PHONG> {
                 p_planes[2].at_row(p_rows[2], px),
             ) / inv_w;
             let n = if PHONG {
-                let interpolated = (Vec3::new(
+                let v = Vec3::new(
                     n_planes[0].at_row(n_rows[0], px),
                     n_planes[1].at_row(n_rows[1], px),
                     n_planes[2].at_row(n_rows[2], px),
-                ) / inv_w)
-                    .normalize_or_zero();
+                ) / inv_w;
+                // glam's `normalize_or_zero` (`rcp = 1 / length`, kept if
+                // finite and positive: 0 < rcp < infinity, which NaN fails).
+                let rcp = 1.0 / v.length();
+                let interpolated = if rcp > 0.0 && rcp < f32::INFINITY {
+                    v * rcp
+                } else {
+                    Vec3::ZERO
+                };
                 if interpolated == Vec3::ZERO {
                     face_n()
                 } else if back {
@@ -1708,21 +1717,20 @@ impl Shader for GouraudShader<'_> {
         let Some(a) = chunk.attrs.get(k0..k0 + 3) else {
             return;
         };
-        let planes = [a[0], a[1], a[2]];
-        let rows = planes.map(|a| a.row(py));
-        let w = setup.inv_w;
-        let w_row = w.row(py);
+        // Lanes: the three colour planes and `1/w`, each lane the scalar
+        // `at_row(row(py), px)`; then the colours over `1/w`, clamped and
+        // rounded four lanes at once (the fourth, `1/w / 1/w`, unused).
+        let planes = [a[0], a[1], a[2], setup.inv_w];
+        let rows = f32x4::new(planes.map(|a| a.row(py)));
+        let slope = f32x4::new(planes.map(|a| a.a));
+        let x0 = f32x4::new(planes.map(|a| a.x0));
         for (k, o) in out.chunks_exact_mut(3).enumerate() {
             #[allow(clippy::cast_possible_wrap)]
             let px = grid.coord(c0 + k as i64);
-            let inv_w = w.at_row(w_row, px);
-            let v = Vec3::new(
-                planes[0].at_row(rows[0], px),
-                planes[1].at_row(rows[1], px),
-                planes[2].at_row(rows[2], px),
-            ) / inv_w;
-            let c = clamp01(v);
-            o.copy_from_slice(&[to_u8(c.x), to_u8(c.y), to_u8(c.z)]);
+            let v = rows + slope * (f32x4::splat(px) - x0);
+            let inv_w = v.to_array()[3];
+            let [r, g, b, _] = clamped_u8_x4(v / f32x4::splat(inv_w));
+            o.copy_from_slice(&[r, g, b]);
         }
     }
 }
