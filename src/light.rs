@@ -249,20 +249,6 @@ pub fn phong_from_eye(
     lights: &[EyeLight],
     terms: Terms,
 ) -> Vec3 {
-    phong_from_eye_inline(p, n, m, ambient, lights, terms)
-}
-
-/// [`phong_from_eye`] inlined into its caller (a shader's loop over the
-/// samples of a run, where the material's and lights' loads are hoisted).
-#[inline(always)]
-pub fn phong_from_eye_inline(
-    p: DVec3,
-    n: Vec3,
-    m: &Material,
-    ambient: Vec3,
-    lights: &[EyeLight],
-    terms: Terms,
-) -> Vec3 {
     let v = if terms.specular {
         view_vector(p)
     } else {
@@ -328,7 +314,7 @@ pub fn phong_from_eye_x4(
             let v = f(m[0]);
             [f32x4::splat(v.x), f32x4::splat(v.y), f32x4::splat(v.z)]
         } else {
-            let v = m.map(|x| f(x));
+            let v = m.map(f);
             [
                 f32x4::new(v.map(|v| v.x)),
                 f32x4::new(v.map(|v| v.y)),
@@ -680,6 +666,146 @@ mod tests {
             Terms::ALL,
         );
         assert!((i.x - 0.1).abs() < EPS);
+    }
+
+    /// The four-lane path gives every lane the scalar path's bits: points
+    /// near and far, at a light, zero normals, shininess 0 and large,
+    /// point lights with constant and distance attenuation, directional
+    /// lights, several materials in one batch, specular on and off.
+    #[test]
+    fn four_lanes_equal_the_scalar_path_bit_for_bit() {
+        let mut seed = 7u64;
+        let mut rnd = move || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            #[allow(clippy::cast_precision_loss)]
+            let u = (seed >> 40) as f32 / (1u64 << 24) as f32;
+            u
+        };
+        let lights = [
+            white_light_at(Vec3::new(4.0, 5.0, 6.0), [1.0, 0.0, 0.0]),
+            white_light_at(Vec3::new(-2.0, 0.5, 1.0), [0.2, 0.3, 0.05]),
+            Light {
+                kind: LightKind::Directional(Vec3::new(-1.0, -2.0, 0.5)),
+                intensity: Vec3::new(0.9, 0.4, 0.2),
+                attenuation: [1.0, 0.0, 0.0],
+            },
+            white_light_at(Vec3::ZERO, [0.0, 1.0, 0.0]),
+        ];
+        let eye = DVec3::new(0.3, -0.2, 0.7);
+        let materials: Vec<Material> = (0..6)
+            .map(|k| {
+                let n = [0.0, 1.0, 8.0, 32.0, 200.0, 1000.0][k];
+                Material {
+                    ka: Vec3::new(rnd(), rnd(), rnd()),
+                    kd: Vec3::new(rnd(), rnd(), rnd()),
+                    ks: if k == 2 {
+                        Vec3::ZERO
+                    } else {
+                        Vec3::new(rnd(), rnd(), rnd())
+                    },
+                    shininess: n,
+                }
+            })
+            .collect();
+        let mut checked = 0;
+        for case in 0..4000 {
+            let lights = eye_lights(&lights[..1 + case % lights.len()], eye);
+            let terms = Terms {
+                specular: case % 7 != 3,
+            };
+            let ambient = Vec3::new(0.2, 0.1, 0.3);
+            let mut q = Points4 {
+                p: [[0.0; 4]; 3],
+                n: [[0.0; 4]; 3],
+                m: [&materials[0]; 4],
+            };
+            let live = 1 + case % 4;
+            for k in 0..4 {
+                let scale = [1e-3, 0.5, 3.0, 1e4][(case / 4 + k) % 4];
+                let mut p = Vec3::new(rnd() - 0.5, rnd() - 0.5, rnd() - 0.5) * scale;
+                if case % 13 == 5 {
+                    p = Vec3::ZERO;
+                }
+                if case % 17 == 2 {
+                    // At the point light at the origin, seen from the eye.
+                    p = (-eye).as_vec3();
+                }
+                let mut n = Vec3::new(rnd() - 0.5, rnd() - 0.5, rnd() - 0.5).normalize_or_zero();
+                if case % 11 == 4 {
+                    n = Vec3::ZERO;
+                }
+                let m = &materials[(case + k * (case % 3)) % materials.len()];
+                let lane = if k < live { k } else { 0 };
+                if k < live {
+                    (q.p[0][k], q.p[1][k], q.p[2][k]) = (p.x, p.y, p.z);
+                    (q.n[0][k], q.n[1][k], q.n[2][k]) = (n.x, n.y, n.z);
+                    q.m[k] = m;
+                } else {
+                    for a in 0..3 {
+                        q.p[a][k] = q.p[a][lane];
+                        q.n[a][k] = q.n[a][lane];
+                    }
+                    q.m[k] = q.m[lane];
+                }
+            }
+            let got = phong_from_eye_x4(&q, live, ambient, &lights, terms).map(f32x4::to_array);
+            for k in 0..live {
+                let p = Vec3::new(q.p[0][k], q.p[1][k], q.p[2][k]).as_dvec3();
+                let n = Vec3::new(q.n[0][k], q.n[1][k], q.n[2][k]);
+                let want = phong_from_eye(p, n, q.m[k], ambient, &lights, terms);
+                let got = Vec3::new(got[0][k], got[1][k], got[2][k]);
+                assert_eq!(
+                    got.to_array().map(f32::to_bits),
+                    want.to_array().map(f32::to_bits),
+                    "case {case} lane {k}: {got} vs {want}"
+                );
+                checked += 1;
+            }
+        }
+        assert!(checked > 9000);
+    }
+
+    /// The four-lane clamp and rounding gives [`clamp01`] and [`to_u8`]'s
+    /// bytes, NaN, zeros of both signs and out-of-range values included.
+    #[test]
+    fn four_lane_bytes_equal_clamp_and_round() {
+        let mut values = vec![
+            f32::NAN,
+            -f32::NAN,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            0.0,
+            -0.0,
+            f32::MIN_POSITIVE,
+            1e-45,
+            1.0,
+            1.0 + f32::EPSILON,
+            1.0 - f32::EPSILON / 2.0,
+            -1e-30,
+            2.0,
+            0.5,
+            1.0 / 255.0 * 0.5,
+        ];
+        // Every bytes' boundary and its neighbours.
+        for b in 0..=255u32 {
+            #[allow(clippy::cast_precision_loss)]
+            let x = (b as f32 + 0.5) / 255.0;
+            values.extend([
+                x,
+                f32::from_bits(x.to_bits() - 1),
+                f32::from_bits(x.to_bits() + 1),
+            ]);
+        }
+        values.extend(std::iter::repeat_n(0.25, 4));
+        for chunk in values.chunks_exact(4) {
+            let got = clamped_u8_x4(f32x4::new([chunk[0], chunk[1], chunk[2], chunk[3]]));
+            for k in 0..4 {
+                let c = clamp01(Vec3::splat(chunk[k])).x;
+                assert_eq!(got[k], to_u8(c), "{}", chunk[k]);
+            }
+        }
     }
 
     #[test]
