@@ -21,6 +21,7 @@
 //! eye instead.
 
 use glam::{DVec3, Vec3};
+use wide::{f32x4, f64x4};
 
 use crate::scene::{Light, LightKind, Material};
 
@@ -205,9 +206,40 @@ pub fn light_terms(
     }
 }
 
+/// `diffuse + specular` of [`light_terms`] (the same operations in the same
+/// order, so the same bits), without the quantities only [`LightTerms`]
+/// reports: `R` and `R.V` are made only where the specular term is, and `v`
+/// is read only then.
+#[inline(always)]
+fn contribution(light: &EyeLight, p: DVec3, n: Vec3, v: Vec3, m: &Material, terms: Terms) -> Vec3 {
+    let (l, f_att) = match light.to {
+        ToLight::Point(pos) => {
+            let (l, d) = unit_and_length(pos - p);
+            let f_att = match light.constant_attenuation {
+                Some(f) => f,
+                #[allow(clippy::cast_possible_truncation)]
+                None => attenuation(light.attenuation, d as f32),
+            };
+            (l, f_att)
+        }
+        ToLight::Directional(l) => (l, 1.0),
+    };
+    let n_dot_l = n.dot(l);
+    let scale = f_att * light.intensity;
+    let diffuse = scale * m.kd * n_dot_l.max(0.0);
+    let specular = if terms.specular && n_dot_l > 0.0 {
+        let r_dot_v = reflect(l, n).dot(v);
+        scale * m.ks * r_dot_v.clamp(0.0, 1.0).powf(m.shininess)
+    } else {
+        Vec3::ZERO
+    };
+    diffuse + specular
+}
+
 /// `I` before clamping at the point `p = P - eye` with unit normal `n`,
 /// lit by `lights` (from [`eye_lights`] with the same eye): what every
-/// shader computes.
+/// shader computes. The sum of [`light_terms`]' `diffuse + specular` over
+/// the lights (bit for bit; `V` is made only if the specular term is).
 #[inline]
 pub fn phong_from_eye(
     p: DVec3,
@@ -217,13 +249,162 @@ pub fn phong_from_eye(
     lights: &[EyeLight],
     terms: Terms,
 ) -> Vec3 {
-    let v = view_vector(p);
+    let v = if terms.specular {
+        view_vector(p)
+    } else {
+        Vec3::ZERO
+    };
     let mut i = ambient * m.ka;
     for light in lights {
-        let t = light_terms(light, p, n, v, m, terms);
-        i += t.diffuse + t.specular;
+        i += contribution(light, p, n, v, m, terms);
     }
     i
+}
+
+/// `(u, d)` of [`unit_and_length`] in each of four lanes (`x`, `y`, `z`
+/// the vectors' components): the same operations lane by lane.
+#[inline(always)]
+fn unit_and_length_x4(x: f64x4, y: f64x4, z: f64x4) -> ([f32x4; 3], f64x4) {
+    let d = (x * x + y * y + z * z).sqrt();
+    // `d > 0 && d.is_finite()`: past `d > 0` (which NaN fails), finite
+    // is below infinity.
+    let ok = d.simd_gt(f64x4::ZERO) & d.simd_lt(f64x4::splat(f64::INFINITY));
+    let unit = |c: f64x4| {
+        #[allow(clippy::cast_possible_truncation)]
+        let a = ok.select(c / d, f64x4::ZERO).to_array().map(|v| v as f32);
+        f32x4::new(a)
+    };
+    ([unit(x), unit(y), unit(z)], d)
+}
+
+/// Up to four points to light together, by component and lane: `P - eye`
+/// (as interpolated, in f32), the unit normal (after the two-sided
+/// negation) and the material.
+#[derive(Clone, Copy)]
+pub struct Points4<'a> {
+    /// `p[axis][lane]`.
+    pub p: [[f32; 4]; 3],
+    /// `n[axis][lane]`.
+    pub n: [[f32; 4]; 3],
+    /// The materials.
+    pub m: [&'a Material; 4],
+}
+
+/// [`phong_from_eye`] at `p.as_dvec3()` of each of up to four points (lane
+/// `k`, `k < live`; the other lanes must hold a copy of a live lane's
+/// values, and call nothing): every lane does the scalar path's operations
+/// in its order and precision, and `powf` is the same call for each lane
+/// where the scalar path makes it, so each lane has the scalar path's
+/// bits. Returns `I` per channel and lane.
+#[inline(always)]
+pub fn phong_from_eye_x4(
+    points: &Points4<'_>,
+    live: usize,
+    ambient: Vec3,
+    lights: &[EyeLight],
+    terms: Terms,
+) -> [f32x4; 3] {
+    let f64s = |a: [f32; 4]| f64x4::new(a.map(f64::from));
+    let (px, py, pz) = (f64s(points.p[0]), f64s(points.p[1]), f64s(points.p[2]));
+    let n = points.n.map(f32x4::new);
+    let m = &points.m;
+    let one_material = m.iter().all(|x| std::ptr::eq(*x, m[0]));
+    let per_lane = |f: &dyn Fn(&Material) -> Vec3| -> [f32x4; 3] {
+        if one_material {
+            let v = f(m[0]);
+            [f32x4::splat(v.x), f32x4::splat(v.y), f32x4::splat(v.z)]
+        } else {
+            let v = m.map(f);
+            [
+                f32x4::new(v.map(|v| v.x)),
+                f32x4::new(v.map(|v| v.y)),
+                f32x4::new(v.map(|v| v.z)),
+            ]
+        }
+    };
+    let ka = per_lane(&|x| x.ka);
+    let kd = per_lane(&|x| x.kd);
+    let ks = per_lane(&|x| x.ks);
+    let zero = f32x4::ZERO;
+    let v = if terms.specular {
+        unit_and_length_x4(-px, -py, -pz).0
+    } else {
+        [zero; 3]
+    };
+    let amb = ambient.to_array();
+    let mut i = [0, 1, 2].map(|c| f32x4::splat(amb[c]) * ka[c]);
+    for light in lights {
+        let (l, f_att) = match light.to {
+            ToLight::Point(pos) => {
+                let (l, d) = unit_and_length_x4(
+                    f64x4::splat(pos.x) - px,
+                    f64x4::splat(pos.y) - py,
+                    f64x4::splat(pos.z) - pz,
+                );
+                let f_att = match light.constant_attenuation {
+                    Some(f) => f32x4::splat(f),
+                    None => {
+                        let d = d.to_array();
+                        #[allow(clippy::cast_possible_truncation)]
+                        f32x4::new(
+                            [0, 1, 2, 3].map(|k| attenuation(light.attenuation, d[k] as f32)),
+                        )
+                    }
+                };
+                (l, f_att)
+            }
+            ToLight::Directional(l) => (
+                [f32x4::splat(l.x), f32x4::splat(l.y), f32x4::splat(l.z)],
+                f32x4::ONE,
+            ),
+        };
+        let n_dot_l = n[0] * l[0] + n[1] * l[1] + n[2] * l[2];
+        let is = light.intensity.to_array();
+        let scale = [0, 1, 2].map(|c| f_att * f32x4::splat(is[c]));
+        // `max(N.L, 0)` as the scalar path's `maxss`: N.L where it is above
+        // 0, else +0 (a -0 there gives a -0 diffuse term, to which the
+        // specular +0 is added: the same +0 either way).
+        let lit = n_dot_l.simd_gt(zero);
+        let clamped = lit.select(n_dot_l, zero);
+        let diffuse = [0, 1, 2].map(|c| scale[c] * kd[c] * clamped);
+        let mut specular = [zero; 3];
+        if terms.specular && lit.any() {
+            let two_ndl = f32x4::splat(2.0) * n_dot_l;
+            let r = [0, 1, 2].map(|c| two_ndl * n[c] - l[c]);
+            let r_dot_v = r[0] * v[0] + r[1] * v[1] + r[2] * v[2];
+            // `clamp(0, 1)`: below 0 is 0, above 1 is 1, else (NaN too) kept.
+            let c0 = r_dot_v.simd_lt(zero).select(zero, r_dot_v);
+            let c01 = c0.simd_gt(f32x4::ONE).select(f32x4::ONE, c0);
+            let base = c01.to_array();
+            let lit_lanes = lit.to_bitmask();
+            let mut pw = [0.0f32; 4];
+            for (k, (w, q)) in pw.iter_mut().zip(m).enumerate().take(live) {
+                if lit_lanes & (1 << k) != 0 {
+                    *w = base[k].powf(q.shininess);
+                }
+            }
+            let pw = f32x4::new(pw);
+            specular = [0, 1, 2].map(|c| lit.select(scale[c] * ks[c] * pw, zero));
+        }
+        for c in 0..3 {
+            i[c] += diffuse[c] + specular[c];
+        }
+    }
+    i
+}
+
+/// [`to_u8`] of [`clamp01`] in each lane: the same bytes.
+#[inline(always)]
+pub fn clamped_u8_x4(i: f32x4) -> [u8; 4] {
+    // `x > 0 ? min(x, 1) : 0`: `fast_min` is exact for the x > 0 it keeps
+    // (which are not NaN).
+    let c = i
+        .simd_gt(f32x4::ZERO)
+        .select(i.fast_min(f32x4::ONE), f32x4::ZERO);
+    // 255 c + 0.5 lies in [0.5, 255.5]: truncation is the cast's floor.
+    let b = (f32x4::splat(255.0) * c + f32x4::splat(0.5)).fast_trunc_int();
+    #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+    b.to_array().map(|v| v as u8)
 }
 
 /// `I` before clamping at world point `p` with unit normal `n`, seen from
@@ -485,6 +666,146 @@ mod tests {
             Terms::ALL,
         );
         assert!((i.x - 0.1).abs() < EPS);
+    }
+
+    /// The four-lane path gives every lane the scalar path's bits: points
+    /// near and far, at a light, zero normals, shininess 0 and large,
+    /// point lights with constant and distance attenuation, directional
+    /// lights, several materials in one batch, specular on and off.
+    #[test]
+    fn four_lanes_equal_the_scalar_path_bit_for_bit() {
+        let mut seed = 7u64;
+        let mut rnd = move || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            #[allow(clippy::cast_precision_loss)]
+            let u = (seed >> 40) as f32 / (1u64 << 24) as f32;
+            u
+        };
+        let lights = [
+            white_light_at(Vec3::new(4.0, 5.0, 6.0), [1.0, 0.0, 0.0]),
+            white_light_at(Vec3::new(-2.0, 0.5, 1.0), [0.2, 0.3, 0.05]),
+            Light {
+                kind: LightKind::Directional(Vec3::new(-1.0, -2.0, 0.5)),
+                intensity: Vec3::new(0.9, 0.4, 0.2),
+                attenuation: [1.0, 0.0, 0.0],
+            },
+            white_light_at(Vec3::ZERO, [0.0, 1.0, 0.0]),
+        ];
+        let eye = DVec3::new(0.3, -0.2, 0.7);
+        let materials: Vec<Material> = (0..6)
+            .map(|k| {
+                let n = [0.0, 1.0, 8.0, 32.0, 200.0, 1000.0][k];
+                Material {
+                    ka: Vec3::new(rnd(), rnd(), rnd()),
+                    kd: Vec3::new(rnd(), rnd(), rnd()),
+                    ks: if k == 2 {
+                        Vec3::ZERO
+                    } else {
+                        Vec3::new(rnd(), rnd(), rnd())
+                    },
+                    shininess: n,
+                }
+            })
+            .collect();
+        let mut checked = 0;
+        for case in 0..4000 {
+            let lights = eye_lights(&lights[..1 + case % lights.len()], eye);
+            let terms = Terms {
+                specular: case % 7 != 3,
+            };
+            let ambient = Vec3::new(0.2, 0.1, 0.3);
+            let mut q = Points4 {
+                p: [[0.0; 4]; 3],
+                n: [[0.0; 4]; 3],
+                m: [&materials[0]; 4],
+            };
+            let live = 1 + case % 4;
+            for k in 0..4 {
+                let scale = [1e-3, 0.5, 3.0, 1e4][(case / 4 + k) % 4];
+                let mut p = Vec3::new(rnd() - 0.5, rnd() - 0.5, rnd() - 0.5) * scale;
+                if case % 13 == 5 {
+                    p = Vec3::ZERO;
+                }
+                if case % 17 == 2 {
+                    // At the point light at the origin, seen from the eye.
+                    p = (-eye).as_vec3();
+                }
+                let mut n = Vec3::new(rnd() - 0.5, rnd() - 0.5, rnd() - 0.5).normalize_or_zero();
+                if case % 11 == 4 {
+                    n = Vec3::ZERO;
+                }
+                let m = &materials[(case + k * (case % 3)) % materials.len()];
+                let lane = if k < live { k } else { 0 };
+                if k < live {
+                    (q.p[0][k], q.p[1][k], q.p[2][k]) = (p.x, p.y, p.z);
+                    (q.n[0][k], q.n[1][k], q.n[2][k]) = (n.x, n.y, n.z);
+                    q.m[k] = m;
+                } else {
+                    for a in 0..3 {
+                        q.p[a][k] = q.p[a][lane];
+                        q.n[a][k] = q.n[a][lane];
+                    }
+                    q.m[k] = q.m[lane];
+                }
+            }
+            let got = phong_from_eye_x4(&q, live, ambient, &lights, terms).map(f32x4::to_array);
+            for k in 0..live {
+                let p = Vec3::new(q.p[0][k], q.p[1][k], q.p[2][k]).as_dvec3();
+                let n = Vec3::new(q.n[0][k], q.n[1][k], q.n[2][k]);
+                let want = phong_from_eye(p, n, q.m[k], ambient, &lights, terms);
+                let got = Vec3::new(got[0][k], got[1][k], got[2][k]);
+                assert_eq!(
+                    got.to_array().map(f32::to_bits),
+                    want.to_array().map(f32::to_bits),
+                    "case {case} lane {k}: {got} vs {want}"
+                );
+                checked += 1;
+            }
+        }
+        assert!(checked > 9000);
+    }
+
+    /// The four-lane clamp and rounding gives [`clamp01`] and [`to_u8`]'s
+    /// bytes, NaN, zeros of both signs and out-of-range values included.
+    #[test]
+    fn four_lane_bytes_equal_clamp_and_round() {
+        let mut values = vec![
+            f32::NAN,
+            -f32::NAN,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            0.0,
+            -0.0,
+            f32::MIN_POSITIVE,
+            1e-45,
+            1.0,
+            1.0 + f32::EPSILON,
+            1.0 - f32::EPSILON / 2.0,
+            -1e-30,
+            2.0,
+            0.5,
+            1.0 / 255.0 * 0.5,
+        ];
+        // Every bytes' boundary and its neighbours.
+        for b in 0..=255u32 {
+            #[allow(clippy::cast_precision_loss)]
+            let x = (b as f32 + 0.5) / 255.0;
+            values.extend([
+                x,
+                f32::from_bits(x.to_bits() - 1),
+                f32::from_bits(x.to_bits() + 1),
+            ]);
+        }
+        values.extend(std::iter::repeat_n(0.25, 4));
+        for chunk in values.chunks_exact(4) {
+            let got = clamped_u8_x4(f32x4::new([chunk[0], chunk[1], chunk[2], chunk[3]]));
+            for k in 0..4 {
+                let c = clamp01(Vec3::splat(chunk[k])).x;
+                assert_eq!(got[k], to_u8(c), "{}", chunk[k]);
+            }
+        }
     }
 
     #[test]
