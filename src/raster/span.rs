@@ -382,6 +382,17 @@ fn row_span(
     }
 }
 
+/// `v.fill(x)`, eight at a time: `slice::fill` of an `f32` or a non-zero
+/// `u32` compiles to about four instructions an element here (measured
+/// with callgrind), this to two wide stores per eight.
+fn fill_wide<T: Copy>(v: &mut [T], x: T) {
+    let mut chunks = v.chunks_exact_mut(8);
+    for c in &mut chunks {
+        c.copy_from_slice(&[x; 8]);
+    }
+    chunks.into_remainder().fill(x);
+}
+
 /// Which loop draws a triangle's rows.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Coverage {
@@ -408,13 +419,21 @@ impl Band {
         self.rows = rows;
         self.cols = cols;
         let n = usize::try_from(rows * cols).unwrap_or(0);
-        self.depth.clear();
+        // `resize` after `clear` writes element by element (about nine
+        // instructions a sample, measured); the kept length is filled in
+        // place, by wide stores.
+        self.depth.truncate(n);
+        fill_wide(&mut self.depth, 0.0);
         self.depth.resize(n, 0.0);
-        self.id.clear();
+        self.id.truncate(n);
+        fill_wide(&mut self.id, fill);
         self.id.resize(n, fill);
-        self.color.clear();
         if immediate {
+            self.color.truncate(n);
+            self.color.fill(Vec3::ZERO);
             self.color.resize(n, Vec3::ZERO);
+        } else {
+            self.color.clear();
         }
     }
 
@@ -852,6 +871,25 @@ mod tests {
     /// Small triangles by blocks and by the generic bounds scan give the
     /// same depth, winners and counts as exact spans, including at the
     /// grid's right edge and for slivers.
+    #[test]
+    fn wide_fill_fills_every_element() {
+        for n in 0..40 {
+            let mut v: Vec<u32> = (0..n).collect();
+            fill_wide(&mut v, 7);
+            assert_eq!(v, vec![7; n as usize]);
+        }
+        // A band kept from a larger frame is cleared over its new length.
+        let mut b = Band::default();
+        b.reset(0, 3, 5, false, 9);
+        b.depth[14] = 1.0;
+        b.reset(0, 2, 5, false, 4);
+        assert_eq!((b.depth.len(), b.id.len()), (10, 10));
+        assert!(b.depth.iter().all(|&d| d == 0.0) && b.id.iter().all(|&i| i == 4));
+        b.reset(0, 4, 5, true, 1);
+        assert_eq!((b.depth.len(), b.color.len()), (20, 20));
+        assert!(b.id.iter().all(|&i| i == 1) && b.color.iter().all(|&c| c == Vec3::ZERO));
+    }
+
     #[test]
     fn small_triangle_paths_equal_spans() {
         let mut seed = 99u64;
