@@ -406,9 +406,11 @@ pub enum Coverage {
 impl Band {
     /// The band's sample rows that `setup` can cover.
     #[inline(always)]
-    fn rows_of(&self, setup: &Setup) -> std::ops::RangeInclusive<i64> {
+    fn rows_of(&self, setup: &Setup) -> std::ops::Range<i64> {
+        // Half-open: an inclusive range's loop is several instructions a
+        // step dearer (measured in the block loop).
         i64::from(setup.rows.0).max(self.row0)
-            ..=i64::from(setup.rows.1).min(self.row0 + self.rows - 1)
+            ..(i64::from(setup.rows.1) + 1).min(self.row0 + self.rows)
     }
 
     /// Resizes and clears the band for sample rows `row0..row0 + rows`:
@@ -536,7 +538,7 @@ impl Band {
         // Until the lazy payload is known, winners take PENDING, replaced
         // in the same row once it is.
         let mut payload = if lazy.is_some() { None } else { Some(id) };
-        let mut small = small.then(|| setup.small_edges(*rows.start()));
+        let mut small = small.then(|| setup.small_edges(rows.start));
         for r in rows {
             let py = grid.coord(r);
             let row_depth = plane.row(py);
@@ -658,7 +660,7 @@ impl Band {
         stats: &mut BandStats,
     ) {
         let rows = self.rows_of(setup);
-        let e = setup.small_edges(*rows.start());
+        let e = setup.small_edges(rows.start);
         let len = usize::try_from(setup.cols.1 - setup.cols.0 + 1).unwrap_or(0);
         let plane = setup.inv_w;
         let block = Block::<G>::new(
@@ -682,7 +684,7 @@ impl Band {
         setup: &Setup,
         block: &Block<G>,
         mut e: SmallEdges,
-        rows: std::ops::RangeInclusive<i64>,
+        rows: std::ops::Range<i64>,
         id: u32,
         mut lazy: Option<&mut dyn FnMut(f32, f32) -> u32>,
         stats: &mut BandStats,
@@ -690,7 +692,7 @@ impl Band {
         let cols = usize::try_from(self.cols).unwrap_or(0);
         let lo = usize::try_from(setup.cols.0).unwrap_or(0);
         let mut payload = if lazy.is_some() { None } else { Some(id) };
-        let mut o = usize::try_from(*rows.start() - self.row0).unwrap_or(0) * cols + lo;
+        let mut o = usize::try_from(rows.start - self.row0).unwrap_or(0) * cols + lo;
         let (mut tested, mut written) = (i32x4::ZERO, i32x4::ZERO);
         for r in rows {
             let py = grid.coord(r);
