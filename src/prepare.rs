@@ -84,6 +84,10 @@ pub struct WorldModel {
     pub positions64: Vec<DVec3>,
     /// The vertex index of every corner (into [`WorldModel::positions`]).
     pub corner_vertex: Vec<u32>,
+    /// The vertex indices of every triangle's corners, in
+    /// [`WorldModel::triangles`] order: `corner_vertex` of its `corners`,
+    /// gathered once here so that a frame's setup reads one array, not two.
+    pub triangle_vertices: Vec<[u32; 3]>,
 }
 
 /// Places `mesh` in the world as `spec` says. Vertex normals are computed
@@ -162,6 +166,11 @@ pub fn prepare_with(
         .fold(None, |acc: Option<(DVec3, DVec3)>, &p| {
             Some(acc.map_or((p, p), |(lo, hi)| (lo.min(p), hi.max(p))))
         });
+    let corner_vertex: Vec<u32> = mesh.corners.iter().map(|c| c.position).collect();
+    let triangle_vertices = triangles
+        .iter()
+        .map(|t| t.corners.map(|c| corner_vertex[c as usize]))
+        .collect();
     WorldModel {
         bounds,
         corner_positions,
@@ -172,7 +181,8 @@ pub fn prepare_with(
         closed_outward,
         positions,
         positions64,
-        corner_vertex: mesh.corners.iter().map(|c| c.position).collect(),
+        corner_vertex,
+        triangle_vertices,
     }
 }
 

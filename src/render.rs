@@ -10,13 +10,13 @@ use std::sync::OnceLock;
 use glam::{DMat4, DVec3, DVec4, Vec3};
 use rayon::prelude::*;
 
-use crate::clip::{clip_triangle, ClipOutcome, ClipVertex, ClipVolume, ATTRS};
+use crate::clip::{clip_triangle, ClipOutcome, ClipVertex, ClipVolume, ATTRS, GUARD_PX};
 use crate::error::{Result, Warning};
 use crate::frame::Frame;
 use crate::light::{clamp01, phong_from_eye, to_u8, EyeLight, Terms};
 use crate::mesh::Mesh;
 use crate::prepare::{prepare, FaceId, WorldModel};
-use crate::raster::fixed::SubPx;
+use crate::raster::fixed::{SubPx, MAX_ABS_PX, SUBPX};
 use crate::raster::plane::{Plane, PlaneBasis};
 use crate::raster::span::{Band, BandStats, Coverage, Shader, NONE};
 use crate::raster::{setup, Grid, ScreenVertex, Setup};
@@ -209,9 +209,12 @@ pub struct Draw {
 struct Chunk {
     setups: Vec<Setup>,
     attrs: Vec<Plane>,
+    /// One a setup, unless the frame does not read them (then empty).
     draws: Vec<Draw>,
     bins: Vec<Vec<u32>>,
     stats: Stats,
+    /// A clipped polygon, kept for the next triangle that is clipped.
+    polygon: Vec<ClipVertex>,
 }
 
 /// Everything the bands share: the chunks in draw order. A setup's id is
@@ -484,6 +487,7 @@ fn render_inner(
         band_sample_rows,
         n_bands,
         direct && options.eager_front,
+        !direct,
         scratch,
         &mut stats,
     );
@@ -750,6 +754,7 @@ fn build_setups(
     band_sample_rows: i64,
     n_bands: usize,
     eager_front: bool,
+    keep_draws: bool,
     scratch: &mut Scratch,
     stats: &mut Stats,
 ) {
@@ -787,12 +792,16 @@ fn build_setups(
     // all of them) its snapped screen position.
     let verts = &mut scratch.verts;
     verts.resize(vert_base, TransformedVertex::default());
+    let xf = VertexTransform::new(clip_from_world, &volume);
     for (model, mf) in models.iter().zip(&frames).filter(|(_, mf)| !mf.outside) {
         verts[mf.vert_base..mf.vert_base + model.positions64.len()]
-            .par_iter_mut()
-            .with_min_len(4096)
-            .zip(model.positions64.par_iter())
-            .for_each(|(out, p)| *out = transform_vertex(clip_from_world, &volume, *p));
+            .par_chunks_mut(4096)
+            .zip(model.positions64.par_chunks(4096))
+            .for_each(|(out, ps)| {
+                for (o, p) in out.iter_mut().zip(ps) {
+                    *o = xf.apply(*p);
+                }
+            });
     }
     // Step 2: the triangles in chunks (in parallel), each chunk's setups
     // in draw order and binned.
@@ -821,10 +830,11 @@ fn build_setups(
         frames: &frames,
         verts,
         n_attrs: set.n_attrs,
-        band_sample_rows,
+        band_sample_rows: u32::try_from(band_sample_rows).unwrap_or(u32::MAX).max(1),
         n_bands,
         one_side: options.one_side,
         eager_front,
+        keep_draws,
     };
     set.chunks[..n_chunks]
         .par_iter_mut()
@@ -841,9 +851,102 @@ fn build_setups(
     scratch.model_frames = frames;
 }
 
+/// The frame's vertex transform: the rows of `clip_from_world` that the
+/// outcode and the projection read (x, y and w: clip z is never read) and
+/// the clip volume's constants, so that [`VertexTransform::apply`] does
+/// only the arithmetic [`transform_vertex`] does, operation for operation.
+#[derive(Debug, Clone, Copy)]
+struct VertexTransform {
+    x: [f64; 4],
+    y: [f64; 4],
+    w: [f64; 4],
+    near: f64,
+    far: f64,
+    width: f64,
+    height: f64,
+    /// `width + GUARD_PX`, as [`ClipVolume::distances`] forms it.
+    right: f64,
+    /// `height + GUARD_PX`.
+    bottom: f64,
+}
+
+impl VertexTransform {
+    fn new(clip_from_world: &DMat4, volume: &ClipVolume) -> VertexTransform {
+        let m = clip_from_world;
+        let row = |k: usize| [m.x_axis[k], m.y_axis[k], m.z_axis[k], m.w_axis[k]];
+        VertexTransform {
+            x: row(0),
+            y: row(1),
+            w: row(3),
+            near: volume.near,
+            far: volume.far,
+            width: volume.width,
+            height: volume.height,
+            right: volume.width + GUARD_PX,
+            bottom: volume.height + GUARD_PX,
+        }
+    }
+
+    /// [`transform_vertex`], the same bits: glam's `m * p.extend(1.0)` is
+    /// `((m0 x + m1 y) + m2 z) + m3 * 1` per row (and `m3 * 1` is `m3`);
+    /// each of [`ClipVolume::distances`]' `a - b < 0` is `a < b` (and
+    /// `a + b < 0` is `a < -b`), exactly, for every IEEE value (a difference
+    /// rounds to zero only when it is zero); the projection is [`project`]'s
+    /// with `pixel_from_ndc`'s `* 1.0` left out (exact).
+    #[inline(always)]
+    fn apply(&self, p: DVec3) -> TransformedVertex {
+        let row = |r: &[f64; 4]| r[0] * p.x + r[1] * p.y + r[2] * p.z + r[3];
+        let (x, y, w) = (row(&self.x), row(&self.y), row(&self.w));
+        let px_w = (x + w) * 0.5 * self.width;
+        let py_w = (w - y) * 0.5 * self.height;
+        let g_w = GUARD_PX * w;
+        let code = u8::from(w < self.near)
+            | (u8::from(self.far < w) << 1)
+            | (u8::from(px_w < -g_w) << 2)
+            | (u8::from(self.right * w < px_w) << 3)
+            | (u8::from(py_w < -g_w) << 4)
+            | (u8::from(self.bottom * w < py_w) << 5);
+        if code != 0 {
+            return TransformedVertex {
+                code,
+                ..TransformedVertex::default()
+            };
+        }
+        let inv_w = 1.0 / w;
+        let px = (x * inv_w + 1.0) * 0.5;
+        let py = (1.0 - y * inv_w) * 0.5;
+        TransformedVertex {
+            x: snap_i32(px * self.width),
+            y: snap_i32(py * self.height),
+            inv_w,
+            code,
+        }
+    }
+}
+
+/// [`SubPx::snap`] as the `i32` a [`TransformedVertex`] keeps, rounding
+/// without a call: below 2^52 in magnitude (so below 2^63, and with its
+/// fraction exact) `v - trunc(v)` is exact and says which way half away
+/// from zero goes; anything else (huge, infinite, NaN) takes `snap` itself.
+#[inline(always)]
+#[allow(clippy::cast_possible_truncation, clippy::cast_precision_loss)]
+fn snap_i32(px: f64) -> i32 {
+    const LIMIT: i64 = (MAX_ABS_PX as i64) * SUBPX;
+    let v = px * SUBPX as f64;
+    if v.abs() < 4_503_599_627_370_496.0 {
+        let t = v as i64;
+        let f = v - t as f64;
+        let r = t + i64::from(f >= 0.5) - i64::from(f <= -0.5);
+        // Below 2^25 in magnitude after the clamp (fixed.rs).
+        r.clamp(-LIMIT, LIMIT) as i32
+    } else {
+        SubPx::snap(px).0 as i32
+    }
+}
+
 /// One vertex for one frame: outcode and, inside every plane, its snapped
-/// screen position.
-#[inline]
+/// screen position (the plain twin of [`VertexTransform::apply`]).
+#[cfg(test)]
 fn transform_vertex(
     clip_from_world: &DMat4,
     volume: &ClipVolume,
@@ -899,12 +1002,16 @@ struct ChunkJob<'a> {
     frames: &'a [ModelFrame],
     verts: &'a [TransformedVertex],
     n_attrs: usize,
-    band_sample_rows: i64,
+    /// Sample rows a band (at least 1).
+    band_sample_rows: u32,
     n_bands: usize,
     /// Gouraud: light only the side each triangle shows.
     one_side: bool,
     /// Front-facing triangles carry their flat colour in their tag.
     eager_front: bool,
+    /// Whether the band pass reads the setups' [`Draw`]s (the direct flat
+    /// path does not: it finds a face from its setup's tag).
+    keep_draws: bool,
 }
 
 impl ChunkJob<'_> {
@@ -953,32 +1060,40 @@ impl ChunkJob<'_> {
         range: std::ops::Range<usize>,
         out: &mut Chunk,
     ) {
+        let n = range.len() as u64;
+        out.stats.triangles_in += n;
         if mf.outside {
-            let n = range.len() as u64;
-            out.stats.triangles_in += n;
             out.stats.rejected += n;
             return;
         }
         let (ctx, volume, n_attrs) = (self.ctx, self.volume, self.n_attrs);
-        let verts = &self.verts[mf.vert_base..];
-        let mut polygon = Vec::new();
+        let verts = &self.verts[mf.vert_base..mf.vert_base + model.positions64.len()];
+        // The clipped polygon's buffer, kept in the chunk between frames.
+        let mut polygon = std::mem::take(&mut out.polygon);
+        // Counted here, added to the chunk's once.
+        let mut st = SetupCounts::default();
         let first = range.start;
-        for (t, tri) in model.triangles[range].iter().enumerate() {
-            let t = t + first;
-            out.stats.triangles_in += 1;
-            let vi = tri
-                .corners
-                .map(|c| model.corner_vertex[c as usize] as usize);
-            let tv = vi.map(|i| verts[i]);
-            let draw = Draw {
-                model: model_index,
-                face: tri.face,
-                slot: mf.slot_base + tri.face,
-                triangle: u32::try_from(t).unwrap_or(u32::MAX),
-                material: model.faces.get(tri.face as usize).map_or(0, |f| f.material),
+        let tris = &model.triangles[range.clone()];
+        let tri_verts = &model.triangle_vertices[range];
+        for (t, (tri, vi)) in tris.iter().zip(tri_verts).enumerate() {
+            let tv = vi.map(|i| verts[i as usize]);
+            let face = Face {
+                model,
+                index: tri.face,
+                draw: Draw {
+                    model: model_index,
+                    face: tri.face,
+                    slot: mf.slot_base + tri.face,
+                    triangle: u32::try_from(t + first).unwrap_or(u32::MAX),
+                    material: if self.keep_draws {
+                        model.faces.get(tri.face as usize).map_or(0, |f| f.material)
+                    } else {
+                        0
+                    },
+                },
             };
             if tv[0].code & tv[1].code & tv[2].code != 0 {
-                out.stats.rejected += 1;
+                st.rejected += 1;
                 continue;
             }
             if tv[0].code | tv[1].code | tv[2].code == 0 {
@@ -987,7 +1102,7 @@ impl ChunkJob<'_> {
                 // not culled, and (gouraud, with `one_side`) for the side
                 // it shows only.
                 let one_side = self.one_side;
-                let drawn = self.push_triangle(out, sv, mf.cull_back, draw, |back| {
+                let drawn = self.push_triangle(out, &mut st, sv, mf.cull_back, &face, |back| {
                     let mut a = [[0.0; ATTRS]; 3];
                     if n_attrs > 0 {
                         let side = one_side.then_some(back);
@@ -1000,19 +1115,19 @@ impl ChunkJob<'_> {
                     a
                 });
                 if !drawn {
-                    out.stats.rejected += 1;
+                    st.rejected += 1;
                 }
                 continue;
             }
             let cv = [0, 1, 2].map(|k| ClipVertex {
-                clip: *self.clip_from_world * model.positions64[vi[k]].extend(1.0),
+                clip: *self.clip_from_world * model.positions64[vi[k] as usize].extend(1.0),
                 attrs: corner_attrs(ctx, model, tri.corners[k] as usize, tri.face, None),
             });
             if clip_triangle(&cv, volume, &mut polygon) == ClipOutcome::Rejected {
-                out.stats.rejected += 1;
+                st.rejected += 1;
                 continue;
             }
-            out.stats.clipped += 1;
+            st.clipped += 1;
             let mut projected = [(
                 ScreenVertex {
                     x: SubPx(0),
@@ -1028,14 +1143,25 @@ impl ChunkJob<'_> {
             let mut any = false;
             for k in 1..polygon.len().min(9) - 1 {
                 let tri3 = [projected[0], projected[k], projected[k + 1]];
-                any |= self.push_triangle(out, tri3.map(|t| t.0), mf.cull_back, draw, |_| {
-                    tri3.map(|t| t.1)
-                });
+                any |= self.push_triangle(
+                    out,
+                    &mut st,
+                    tri3.map(|t| t.0),
+                    mf.cull_back,
+                    &face,
+                    |_| tri3.map(|t| t.1),
+                );
             }
             if !any {
-                out.stats.rejected += 1;
+                st.rejected += 1;
             }
         }
+        out.polygon = polygon;
+        out.stats.culled += st.culled;
+        out.stats.clipped += st.clipped;
+        out.stats.rejected += st.rejected;
+        out.stats.drawn += st.drawn;
+        out.stats.faces_shaded += st.faces_shaded;
     }
 
     /// Sets up one screen triangle and appends it to `out` (unless it
@@ -1045,21 +1171,23 @@ impl ChunkJob<'_> {
     fn push_triangle(
         &self,
         out: &mut Chunk,
+        st: &mut SetupCounts,
         sv: [ScreenVertex; 3],
         cull_back: bool,
-        draw: Draw,
+        face: &Face<'_>,
         attrs_over_w: impl FnOnce(bool) -> [[f64; ATTRS]; 3],
     ) -> bool {
+        let draw = face.draw;
         let Some(mut s) = setup(&sv, self.grid, draw.slot) else {
             return false;
         };
         if cull_back && s.back() {
-            out.stats.culled += 1;
+            st.culled += 1;
             return true;
         }
         if self.eager_front && !s.back() && draw.slot < COLOUR_TAG {
-            let m = &self.ctx.world.models[draw.model as usize];
-            let f = &m.faces[draw.face as usize];
+            let m = face.model;
+            let f = &m.faces[face.index as usize];
             let ctx = self.ctx;
             let c = clamp01(ctx.phong_from_eye(
                 f.centroid64 - ctx.eye,
@@ -1067,7 +1195,7 @@ impl ChunkJob<'_> {
                 &m.materials[f.material as usize],
             ));
             s.set_tag(COLOUR_TAG | pack([to_u8(c.x), to_u8(c.y), to_u8(c.z)]));
-            out.stats.faces_shaded += 1;
+            st.faces_shaded += 1;
         }
         let local = u32::try_from(out.setups.len()).unwrap_or(u32::MAX);
         if self.n_attrs > 0 {
@@ -1094,18 +1222,38 @@ impl ChunkJob<'_> {
                 });
             }
         }
-        out.draws.push(draw);
-        let first = usize::try_from(i64::from(s.rows.0) / self.band_sample_rows).unwrap_or(0);
-        let last = usize::try_from(i64::from(s.rows.1) / self.band_sample_rows)
-            .unwrap_or(0)
-            .min(self.n_bands - 1);
+        if self.keep_draws {
+            out.draws.push(draw);
+        }
+        // Rows are within the grid, so not negative.
+        let first = (s.rows.0.unsigned_abs() / self.band_sample_rows) as usize;
+        let last =
+            ((s.rows.1.unsigned_abs() / self.band_sample_rows) as usize).min(self.n_bands - 1);
         for bin in &mut out.bins[first..=last] {
             bin.push(local);
         }
         out.setups.push(s);
-        out.stats.drawn += 1;
+        st.drawn += 1;
         true
     }
+}
+
+/// The counters a chunk's setup loop keeps (added to its [`Stats`] once).
+#[derive(Debug, Default, Clone, Copy)]
+struct SetupCounts {
+    culled: u64,
+    clipped: u64,
+    rejected: u64,
+    drawn: u64,
+    faces_shaded: u64,
+}
+
+/// The face a triangle comes from, as the setup loop passes it on.
+struct Face<'a> {
+    model: &'a WorldModel,
+    /// Index in the model's faces.
+    index: u32,
+    draw: Draw,
 }
 
 /// Perspective divide, viewport and snapping.
@@ -1581,6 +1729,7 @@ pub fn sample_geometry(scene: &Scene, world: &World) -> Vec<Option<SampleGeometr
         n_rows,
         1,
         false,
+        true,
         &mut scratch,
         &mut Stats::default(),
     );
@@ -1600,6 +1749,7 @@ pub fn sample_geometry(scene: &Scene, world: &World) -> Vec<Option<SampleGeometr
             n_rows,
             1,
             false,
+            true,
             &mut g,
             &mut Stats::default(),
         );
