@@ -1864,3 +1864,128 @@ pub fn surface_points(scene: &Scene, world: &World) -> Vec<Option<Vec3>> {
         .map(|g| g.map(|g| g.surface_point))
         .collect()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A small deterministic generator of awkward doubles: ordinary values
+    /// at many scales, exact halves of a snapping step, and the edge cases.
+    struct Doubles(u64);
+
+    impl Doubles {
+        fn next_u64(&mut self) -> u64 {
+            self.0 = self
+                .0
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            self.0 >> 11
+        }
+
+        fn unit(&mut self) -> f64 {
+            self.next_u64() as f64 / (1u64 << 53) as f64
+        }
+
+        fn any(&mut self) -> f64 {
+            const SPECIAL: [f64; 12] = [
+                0.0,
+                -0.0,
+                0.5,
+                -0.5,
+                1.5,
+                -2.5,
+                f64::INFINITY,
+                f64::NEG_INFINITY,
+                f64::NAN,
+                f64::MIN_POSITIVE,
+                1e300,
+                -1e300,
+            ];
+            match self.next_u64() % 8 {
+                0 => SPECIAL[(self.next_u64() % 12) as usize],
+                // An exact half step (a tie) at some magnitude.
+                1 => ((self.next_u64() % (1 << 30)) as f64 - (1 << 29) as f64 + 0.5) / 256.0,
+                2 => f64::from_bits(self.next_u64() << 11 | self.next_u64() & 0x7ff),
+                _ => (self.unit() - 0.5) * 10f64.powi((self.next_u64() % 24) as i32 - 8),
+            }
+        }
+    }
+
+    #[test]
+    fn snap_i32_is_snap_for_every_kind_of_value() {
+        let mut d = Doubles(7);
+        for _ in 0..200_000 {
+            let px = d.any();
+            assert_eq!(
+                snap_i32(px),
+                SubPx::snap(px).0 as i32,
+                "{px:e} ({:#x})",
+                px.to_bits()
+            );
+        }
+        for px in [
+            MAX_ABS_PX,
+            -MAX_ABS_PX,
+            MAX_ABS_PX + 0.5 / 256.0,
+            4_503_599_627_370_496.0 / 256.0,
+            4_503_599_627_370_495.5 / 256.0,
+            0.49999999999999994 / 256.0,
+            -0.49999999999999994 / 256.0,
+        ] {
+            assert_eq!(snap_i32(px), SubPx::snap(px).0 as i32, "{px:e}");
+        }
+    }
+
+    #[test]
+    fn vertex_transform_is_transform_vertex_bit_for_bit() {
+        let cameras = [
+            ([0.0, 0.0, 10.0], [0.0, 0.0, 0.0], 0.1, 100.0),
+            ([3.0, -2.0, 1.5], [0.2, 0.4, -0.3], 0.5, 20.0),
+            ([1e4, 2e4, -3e4], [1e4, 2e4, -3e4 + 1.0], 1e-3, 1e6),
+        ];
+        let mut d = Doubles(11);
+        for (eye, target, near, far) in cameras {
+            let camera = crate::scene::Camera {
+                eye: Vec3::from(eye),
+                target: Vec3::from(target),
+                near,
+                far,
+                ..crate::scene::Camera::default()
+            };
+            for (w, h) in [(1920u32, 1080u32), (64, 48), (3840, 2160)] {
+                let m = transform::clip_from_world(&camera, w, h);
+                let volume = ClipVolume {
+                    near: f64::from(near),
+                    far: f64::from(far),
+                    width: f64::from(w),
+                    height: f64::from(h),
+                };
+                let xf = VertexTransform::new(&m, &volume);
+                let centre = DVec3::from(target.map(f64::from));
+                let dist = (DVec3::from(eye.map(f64::from)) - centre).length();
+                let mut inside = 0;
+                for k in 0..30_000 {
+                    // Mostly around the target at every scale (inside,
+                    // outside each plane, near the planes), some anywhere.
+                    let p = if k % 10 == 0 {
+                        DVec3::new(d.any(), d.any(), d.any())
+                    } else {
+                        let s = 10f64.powi((k % 6) as i32 - 3);
+                        centre
+                            + DVec3::new(d.unit() - 0.5, d.unit() - 0.5, d.unit() - 0.5)
+                                * (s * dist)
+                    };
+                    let a = xf.apply(p);
+                    let b = transform_vertex(&m, &volume, p);
+                    assert_eq!(a.code, b.code, "{p}");
+                    if a.code == 0 {
+                        inside += 1;
+                        assert_eq!((a.x, a.y), (b.x, b.y), "{p}");
+                        assert_eq!(a.inv_w.to_bits(), b.inv_w.to_bits(), "{p}");
+                    }
+                }
+                assert!(inside > 5_000, "{inside} vertices inside");
+            }
+        }
+    }
+}
