@@ -798,6 +798,8 @@ fn build_setups(
             .par_chunks_mut(4096)
             .zip(model.positions64.par_chunks(4096))
             .for_each(|(out, ps)| {
+                // A copy of its own, so that its rows stay in registers.
+                let xf = xf;
                 for (o, p) in out.iter_mut().zip(ps) {
                     *o = xf.apply(*p);
                 }
