@@ -15,7 +15,7 @@ use crate::error::{Result, Warning};
 use crate::frame::Frame;
 use crate::light::{clamp01, phong_from_eye, to_u8, EyeLight, Terms};
 use crate::mesh::Mesh;
-use crate::prepare::{prepare, FaceId, WorldModel};
+use crate::prepare::{prepare, FaceId, WorldModel, WorldTriangle};
 use crate::raster::fixed::{SubPx, MAX_ABS_PX, SUBPX};
 use crate::raster::plane::{Plane, PlaneBasis};
 use crate::raster::span::{Band, BandStats, Coverage, Shader, NONE};
@@ -693,7 +693,23 @@ fn corner_attrs(
     face: u32,
     side: Option<bool>,
 ) -> [f32; ATTRS] {
-    let p = corner_from_eye(model, corner, ctx.eye);
+    let vertex = model.corner_vertex[corner] as usize;
+    corner_attrs_at(ctx, model, vertex, corner, face, side)
+}
+
+/// [`corner_attrs`] of a corner whose vertex index (`corner_vertex[corner]`)
+/// is known, inlined into the setup loop.
+#[inline(always)]
+fn corner_attrs_at(
+    ctx: &ShadeContext<'_>,
+    model: &WorldModel,
+    vertex: usize,
+    corner: usize,
+    face: u32,
+    side: Option<bool>,
+) -> [f32; ATTRS] {
+    // `corner_from_eye`, from the vertex index.
+    let p = model.positions64[vertex] - ctx.eye;
     let p32 = p.as_vec3();
     let mut a = [0.0f32; ATTRS];
     match ctx.scene.shading {
@@ -714,6 +730,33 @@ fn corner_attrs(
                 a[3..].copy_from_slice(&clamp01(ctx.phong_from_eye(p, -n, m)).to_array());
             }
         }
+    }
+    a
+}
+
+/// The attributes over `w` of an unclipped triangle's corners (vertex
+/// indices `vi`, screen vertices `sv`): [`corner_attrs`] times `1/w` (out
+/// of line, once a triangle, with the corners' look-ups inlined).
+#[inline(never)]
+fn triangle_attrs(
+    ctx: &ShadeContext<'_>,
+    model: &WorldModel,
+    tri: &WorldTriangle,
+    vi: [u32; 3],
+    sv: &[ScreenVertex; 3],
+    side: Option<bool>,
+) -> [[f64; ATTRS]; 3] {
+    let mut a = [[0.0; ATTRS]; 3];
+    for k in 0..3 {
+        let raw = corner_attrs_at(
+            ctx,
+            model,
+            vi[k] as usize,
+            tri.corners[k] as usize,
+            tri.face,
+            side,
+        );
+        a[k] = raw.map(|x| f64::from(x) * sv[k].inv_w);
     }
     a
 }
@@ -1068,7 +1111,7 @@ impl ChunkJob<'_> {
             out.stats.rejected += n;
             return;
         }
-        let (ctx, volume, n_attrs) = (self.ctx, self.volume, self.n_attrs);
+        let (ctx, volume) = (self.ctx, self.volume);
         let verts = &self.verts[mf.vert_base..mf.vert_base + model.positions64.len()];
         // The clipped polygon's buffer, kept in the chunk between frames.
         let mut polygon = std::mem::take(&mut out.polygon);
@@ -1104,18 +1147,10 @@ impl ChunkJob<'_> {
                 // not culled, and (gouraud, with `one_side`) for the side
                 // it shows only.
                 let one_side = self.one_side;
-                let drawn = self.push_triangle(out, &mut st, sv, mf.cull_back, &face, |back| {
-                    let mut a = [[0.0; ATTRS]; 3];
-                    if n_attrs > 0 {
-                        let side = one_side.then_some(back);
-                        for k in 0..3 {
-                            let raw =
-                                corner_attrs(ctx, model, tri.corners[k] as usize, tri.face, side);
-                            a[k] = raw.map(|x| f64::from(x) * sv[k].inv_w);
-                        }
-                    }
-                    a
-                });
+                let drawn =
+                    self.push_triangle(out, &mut st, sv, mf.cull_back, &face, |back, sv| {
+                        triangle_attrs(ctx, model, tri, *vi, sv, one_side.then_some(back))
+                    });
                 if !drawn {
                     st.rejected += 1;
                 }
@@ -1151,7 +1186,7 @@ impl ChunkJob<'_> {
                     tri3.map(|t| t.0),
                     mf.cull_back,
                     &face,
-                    |_| tri3.map(|t| t.1),
+                    |_, _| tri3.map(|t| t.1),
                 );
             }
             if !any {
@@ -1166,6 +1201,39 @@ impl ChunkJob<'_> {
         out.stats.faces_shaded += st.faces_shaded;
     }
 
+    /// Appends a set-up triangle's attribute planes (`n_attrs` of them) to
+    /// `out` (out of line: the flat loop, which has none, stays small).
+    #[inline(never)]
+    fn push_planes(
+        &self,
+        out: &mut Chunk,
+        sv: &[ScreenVertex; 3],
+        attrs: &[[f64; ATTRS]; 3],
+        back: bool,
+    ) {
+        let px = sv.map(|t| t.x.to_px());
+        let py = sv.map(|t| t.y.to_px());
+        let basis = PlaneBasis::new(px, py);
+        // Gouraud with one side lit: the other side's planes are never
+        // read (the shader reads the side the setup shows).
+        let unread = if self.one_side && self.ctx.scene.shading == Shading::Gouraud {
+            if back {
+                0..3
+            } else {
+                3..6
+            }
+        } else {
+            0..0
+        };
+        let mut planes = [Plane::default(); ATTRS];
+        for (a, plane) in planes.iter_mut().enumerate().take(self.n_attrs) {
+            if !unread.contains(&a) {
+                *plane = basis.plane([attrs[0][a], attrs[1][a], attrs[2][a]]);
+            }
+        }
+        out.attrs.extend_from_slice(&planes[..self.n_attrs]);
+    }
+
     /// Sets up one screen triangle and appends it to `out` (unless it
     /// covers no sample or is culled), binned. Returns whether it was drawn
     /// or culled.
@@ -1177,7 +1245,7 @@ impl ChunkJob<'_> {
         sv: [ScreenVertex; 3],
         cull_back: bool,
         face: &Face<'_>,
-        attrs_over_w: impl FnOnce(bool) -> [[f64; ATTRS]; 3],
+        attrs_over_w: impl FnOnce(bool, &[ScreenVertex; 3]) -> [[f64; ATTRS]; 3],
     ) -> bool {
         let draw = face.draw;
         let Some(mut s) = setup(&sv, self.grid, draw.slot) else {
@@ -1201,28 +1269,7 @@ impl ChunkJob<'_> {
         }
         let local = u32::try_from(out.setups.len()).unwrap_or(u32::MAX);
         if self.n_attrs > 0 {
-            let px = sv.map(|t| t.x.to_px());
-            let py = sv.map(|t| t.y.to_px());
-            let basis = PlaneBasis::new(px, py);
-            let attrs = attrs_over_w(s.back());
-            // Gouraud with one side lit: the other side's planes are never
-            // read (the shader reads the side the setup shows).
-            let unread = if self.one_side && self.ctx.scene.shading == Shading::Gouraud {
-                if s.back() {
-                    0..3
-                } else {
-                    3..6
-                }
-            } else {
-                0..0
-            };
-            for a in 0..self.n_attrs {
-                out.attrs.push(if unread.contains(&a) {
-                    Plane::default()
-                } else {
-                    basis.plane(attrs.map(|t| t[a]))
-                });
-            }
+            self.push_planes(out, &sv, &attrs_over_w(s.back(), &sv), s.back());
         }
         if self.keep_draws {
             out.draws.push(draw);
