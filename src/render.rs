@@ -842,9 +842,9 @@ fn build_setups(
             .zip(model.positions64.par_chunks(4096))
             .for_each(|(out, ps)| {
                 // A copy of its own, so that its rows stay in registers.
-                let xf = xf;
+                let rows = xf;
                 for (o, p) in out.iter_mut().zip(ps) {
-                    *o = xf.apply(*p);
+                    *o = rows.apply(*p);
                 }
             });
     }
@@ -2019,7 +2019,7 @@ mod tests {
                     let p = if k % 10 == 0 {
                         DVec3::new(d.any(), d.any(), d.any())
                     } else {
-                        let s = 10f64.powi((k % 6) as i32 - 3);
+                        let s = 10f64.powi(k % 6 - 3);
                         centre
                             + DVec3::new(d.unit() - 0.5, d.unit() - 0.5, d.unit() - 0.5)
                                 * (s * dist)
