@@ -513,7 +513,7 @@ impl Band {
         grid: &Grid,
         setup: &Setup,
         id: u32,
-        mut lazy: Option<&mut dyn FnMut(f32, f32) -> u32>,
+        lazy: Option<&mut dyn FnMut(f32, f32) -> u32>,
         coverage: Coverage,
         stats: &mut BandStats,
     ) {
@@ -530,7 +530,26 @@ impl Band {
                 self.draw_small::<2>(grid, setup, id, lazy, stats);
                 return;
             }
+            self.draw_scan::<true>(grid, setup, id, lazy, stats);
+        } else {
+            self.draw_scan::<false>(grid, setup, id, lazy, stats);
         }
+    }
+
+    /// The rows one at a time: a small triangle's whole bounds
+    /// (`SMALL`, 32-bit edge functions) or each row's exact span. Each
+    /// variant is compiled on its own, so neither loop carries the other's
+    /// registers.
+    #[inline(never)]
+    fn draw_scan<const SMALL: bool>(
+        &mut self,
+        grid: &Grid,
+        setup: &Setup,
+        id: u32,
+        mut lazy: Option<&mut dyn FnMut(f32, f32) -> u32>,
+        stats: &mut BandStats,
+    ) {
+        let cols = usize::try_from(self.cols).unwrap_or(0);
         let edges = setup.edges();
         let rows = self.rows_of(setup);
         let plane = setup.inv_w;
@@ -538,7 +557,7 @@ impl Band {
         // Until the lazy payload is known, winners take PENDING, replaced
         // in the same row once it is.
         let mut payload = if lazy.is_some() { None } else { Some(id) };
-        let mut small = small.then(|| setup.small_edges(rows.start));
+        let mut small = SMALL.then(|| setup.small_edges(rows.start));
         for r in rows {
             let py = grid.coord(r);
             let row_depth = plane.row(py);
