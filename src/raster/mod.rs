@@ -343,19 +343,6 @@ impl Setup {
         )
     }
 
-    /// Whether any sample of the bounds is inside (by the edge functions,
-    /// sample by sample: for bounds of a few samples).
-    pub fn covers_any(&self) -> bool {
-        let edges = self.edges();
-        (self.rows.0..=self.rows.1).any(|r| {
-            let yy = SUBPX * i64::from(r) + SUBPX / 2;
-            (self.cols.0..=self.cols.1).any(|c| {
-                let xx = SUBPX * i64::from(c) + SUBPX / 2;
-                edges.iter().all(|e| e.at(xx, yy) >= e.bias)
-            })
-        })
-    }
-
     /// Whether sample (c, r) is inside, by the edge functions directly (the
     /// brute-force twin of [`Setup::span`], for tests).
     pub fn covers(&self, c: i64, r: i64) -> bool {
@@ -379,9 +366,7 @@ impl Setup {
             row: edges.map(|e| (e.dx * SUBPX) as i32),
         }
     }
-}
 
-impl Setup {
     /// [`Setup::small_start`] made in 32-bit arithmetic from the vertices
     /// (no 64-bit edges first): the same values, for a [`Setup::is_small`]
     /// triangle and a row `r` of its bounds, where every difference and
