@@ -158,17 +158,12 @@ pub fn view_vector(p: DVec3) -> Vec3 {
     unit_and_length(-p).0
 }
 
-/// The contribution of one light at the point `p = P - eye` with unit
-/// normal `n`, unit view vector `v` (from [`view_vector`]).
-pub fn light_terms(
-    light: &EyeLight,
-    p: DVec3,
-    n: Vec3,
-    v: Vec3,
-    m: &Material,
-    terms: Terms,
-) -> LightTerms {
-    let (l, d, f_att) = match light.to {
+/// `(L, d, f_att)` of one light at the point `p = P - eye`: the unit
+/// vector to the light, its distance (infinite for a directional light)
+/// and the attenuation. What [`light_terms`] and [`phong_from_eye`] share.
+#[inline(always)]
+fn to_light(light: &EyeLight, p: DVec3) -> (Vec3, f32, f32) {
+    match light.to {
         ToLight::Point(pos) => {
             // light - P = (light - eye) - (P - eye).
             let (l, d) = unit_and_length(pos - p);
@@ -181,7 +176,20 @@ pub fn light_terms(
             (l, d, f_att)
         }
         ToLight::Directional(l) => (l, f32::INFINITY, 1.0),
-    };
+    }
+}
+
+/// The contribution of one light at the point `p = P - eye` with unit
+/// normal `n`, unit view vector `v` (from [`view_vector`]).
+pub fn light_terms(
+    light: &EyeLight,
+    p: DVec3,
+    n: Vec3,
+    v: Vec3,
+    m: &Material,
+    terms: Terms,
+) -> LightTerms {
+    let (l, d, f_att) = to_light(light, p);
     let n_dot_l = n.dot(l);
     let r = reflect(l, n);
     let r_dot_v = r.dot(v);
@@ -212,18 +220,7 @@ pub fn light_terms(
 /// is read only then.
 #[inline(always)]
 fn contribution(light: &EyeLight, p: DVec3, n: Vec3, v: Vec3, m: &Material, terms: Terms) -> Vec3 {
-    let (l, f_att) = match light.to {
-        ToLight::Point(pos) => {
-            let (l, d) = unit_and_length(pos - p);
-            let f_att = match light.constant_attenuation {
-                Some(f) => f,
-                #[allow(clippy::cast_possible_truncation)]
-                None => attenuation(light.attenuation, d as f32),
-            };
-            (l, f_att)
-        }
-        ToLight::Directional(l) => (l, 1.0),
-    };
+    let (l, _, f_att) = to_light(light, p);
     let n_dot_l = n.dot(l);
     let scale = f_att * light.intensity;
     let diffuse = scale * m.kd * n_dot_l.max(0.0);
