@@ -59,6 +59,9 @@ pub struct Options {
     /// triangle's colour is computed at setup, where its face is read in
     /// order anyway (else when it first wins a sample, a random access).
     pub eager_front: bool,
+    /// Exact spans' depth loops eight lanes at a time on CPUs with AVX2
+    /// (else four).
+    pub wide8: bool,
 }
 
 impl Default for Options {
@@ -74,6 +77,7 @@ impl Default for Options {
             bounds_reject: true,
             one_side: true,
             eager_front: true,
+            wide8: true,
         }
     }
 }
@@ -92,6 +96,7 @@ impl Options {
         bounds_reject: false,
         one_side: false,
         eager_front: false,
+        wide8: false,
     };
 }
 
@@ -1417,6 +1422,7 @@ impl Bands<'_> {
                     immediate,
                     if direct { pack(bg) } else { NONE },
                 );
+                band.wide8 = self.options.wide8;
                 let mut st = BandStats::default();
                 let mut looked_up = 0u64;
                 for (ci, chunk) in chunks.iter().enumerate() {

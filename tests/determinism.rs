@@ -80,6 +80,14 @@ fn variants() -> Vec<(&'static str, Options)> {
                 ..d
             },
         ),
+        (
+            "spans on four lanes",
+            Options {
+                small_triangles: false,
+                wide8: false,
+                ..d
+            },
+        ),
         ("no shortcuts", Options::NO_SHORTCUTS),
     ]
 }

@@ -8,10 +8,13 @@
 //! - [`fixed`]: the sub-pixel newtype, snapping, exact division.
 //! - [`plane`]: `a*x + b*y + c` planes, perspective-correct interpolation.
 //! - [`span`]: the hot loops (depth test and store; shading of winners).
+//! - [`wide8`]: the exact spans' depth loop on eight lanes (AVX2), the
+//!   crate's one `unsafe`.
 
 pub mod fixed;
 pub mod plane;
 pub mod span;
+pub mod wide8;
 
 use fixed::{ceil_div, floor_div, SubPx, SUBPX};
 use plane::{Plane, PlaneBasis};

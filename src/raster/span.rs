@@ -139,6 +139,9 @@ pub struct Band {
     pub id: Vec<u32>,
     /// Colour per sample, used only when shading is not deferred.
     pub color: Vec<Vec3>,
+    /// Run exact spans' depth loops eight lanes at a time where the CPU
+    /// can ([`wide8`](super::wide8)); the same bytes either way.
+    pub wide8: bool,
 }
 
 /// Counters of one band's work.
@@ -312,6 +315,67 @@ impl<const G: usize> Block<G> {
             any |= win;
         }
         any.any()
+    }
+}
+
+/// [`row_span`], its first multiple of eight samples by
+/// [`wide8::row_span`](super::wide8::row_span) where `wide8` is asked for
+/// and the CPU has it (the same bits: the same operations per lane).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn row_span_any(
+    wide8: bool,
+    depth: &mut [f32],
+    ids: &mut [u32],
+    c_lo: i32,
+    inv_samples: f32,
+    row_depth: f32,
+    plane_a: f32,
+    plane_x0: f32,
+    payload: u32,
+) -> RowCount {
+    let (done, won) = if wide8 {
+        super::wide8::row_span(
+            depth,
+            ids,
+            c_lo,
+            inv_samples,
+            row_depth,
+            plane_a,
+            plane_x0,
+            payload,
+        )
+        .unwrap_or((0, 0))
+    } else {
+        (0, 0)
+    };
+    if done == 0 {
+        return row_span(
+            depth,
+            ids,
+            c_lo,
+            inv_samples,
+            row_depth,
+            plane_a,
+            plane_x0,
+            payload,
+        );
+    }
+    #[allow(clippy::cast_possible_truncation, clippy::cast_possible_wrap)]
+    let rest = row_span(
+        &mut depth[done..],
+        &mut ids[done..],
+        c_lo.wrapping_add(done as i32),
+        inv_samples,
+        row_depth,
+        plane_a,
+        plane_x0,
+        payload,
+    );
+    #[allow(clippy::cast_possible_truncation)]
+    RowCount {
+        tested: depth.len() as u32,
+        written: won + rest.written,
     }
 }
 
@@ -590,7 +654,8 @@ impl Band {
                     let o = base + usize::try_from(lo).unwrap_or(0);
                     let len = usize::try_from(hi - lo + 1).unwrap_or(0);
                     #[allow(clippy::cast_possible_truncation)]
-                    let n = row_span(
+                    let n = row_span_any(
+                        self.wide8,
                         &mut self.depth[o..o + len],
                         &mut self.id[o..o + len],
                         lo as i32,
@@ -746,20 +811,32 @@ impl Band {
     }
 
     /// Writes the band's packed colours (the direct flat path: bytes `R,
-    /// G, B, 0` in memory order) to `rgb` as bytes: one 4-byte store a
-    /// pixel, each overlapping the next pixel's first byte.
+    /// G, B, 0` in memory order) to `rgb` as bytes: four pixels at a time
+    /// as one 8-byte and one 4-byte store (their 12 bytes put together by
+    /// shifts), the rest one by one. The same bytes as
+    /// its plain twin in the tests.
     pub fn unpack_colours(&self, rgb: &mut [u8]) {
         let n = self.id.len().min(rgb.len() / 3);
-        if n == 0 {
-            return;
+        let (ids, out) = (&self.id[..n], &mut rgb[..3 * n]);
+        let mut quads = ids.chunks_exact(4);
+        let mut outs = out.chunks_exact_mut(12);
+        for (q, o) in (&mut quads).zip(&mut outs) {
+            let px = |k: usize| u64::from(q[k] & 0x00ff_ffff);
+            let (a, b, c, d) = (px(0), px(1), px(2), px(3));
+            let lo = a | (b << 24) | (c << 48);
+            #[allow(clippy::cast_possible_truncation)]
+            let hi = ((c >> 16) | (d << 8)) as u32;
+            o[..8].copy_from_slice(&lo.to_le_bytes());
+            o[8..].copy_from_slice(&hi.to_le_bytes());
         }
-        for (k, &v) in self.id[..n - 1].iter().enumerate() {
-            if let Some(out) = rgb.get_mut(3 * k..3 * k + 4) {
-                out.copy_from_slice(&v.to_le_bytes());
-            }
+        for (&v, o) in quads
+            .remainder()
+            .iter()
+            .zip(outs.into_remainder().chunks_exact_mut(3))
+        {
+            let [r, g, b, _] = v.to_le_bytes();
+            o.copy_from_slice(&[r, g, b]);
         }
-        let [r, g, b, _] = self.id[n - 1].to_le_bytes();
-        rgb[3 * (n - 1)..3 * n].copy_from_slice(&[r, g, b]);
     }
 
     /// Shades the winning sample of every position (or takes the colour
@@ -909,6 +986,86 @@ mod tests {
         b.reset(0, 4, 5, true, 1);
         assert_eq!((b.depth.len(), b.color.len()), (20, 20));
         assert!(b.id.iter().all(|&i| i == 1) && b.color.iter().all(|&c| c == Vec3::ZERO));
+    }
+
+    /// The eight-lane depth loop (where the CPU has AVX2) gives the
+    /// four-lane loop's depths, winners and counts bit for bit: random
+    /// rows of every length to 40 at random columns, over stored depths
+    /// that include equal values, both zeros, infinities and NaN.
+    #[test]
+    fn eight_lane_span_equals_four_lane_twin() {
+        let mut seed = 12345u64;
+        let mut rnd = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 33) as u32
+        };
+        let specials = [0.0f32, -0.0, f32::INFINITY, f32::NAN, 0.25, 1e-30];
+        let mut lanes8 = 0;
+        for case in 0..4000 {
+            let len = case % 41;
+            let c_lo = (rnd() % 5000) as i32 - 100;
+            let inv_s = [1.0f32, 0.5, 1.0 / 3.0][case % 3];
+            let a = (rnd() as f32 / u32::MAX as f32 - 0.5) * 1e-3;
+            let x0 = rnd() as f32 / 7.0;
+            let rd = rnd() as f32 / u32::MAX as f32;
+            let depth: Vec<f32> = (0..len)
+                .map(|k| match rnd() % 4 {
+                    0 => specials[(rnd() % 6) as usize],
+                    // Equal to the span's own depth there.
+                    1 => rd + a * (((c_lo + k as i32) as f32 + 0.5) * inv_s - x0),
+                    _ => rnd() as f32 / u32::MAX as f32,
+                })
+                .collect();
+            let ids: Vec<u32> = (0..len).map(|_| rnd()).collect();
+            let (mut d4, mut i4) = (depth.clone(), ids.clone());
+            let (mut d8, mut i8) = (depth.clone(), ids.clone());
+            let n4 = row_span(&mut d4, &mut i4, c_lo, inv_s, rd, a, x0, 77);
+            let n8 = row_span_any(true, &mut d8, &mut i8, c_lo, inv_s, rd, a, x0, 77);
+            let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&d4), bits(&d8), "case {case}");
+            assert_eq!(i4, i8, "case {case}");
+            assert_eq!(
+                (n4.tested, n4.written),
+                (n8.tested, n8.written),
+                "case {case}"
+            );
+            if len >= 8 {
+                lanes8 += usize::from(super::super::wide8::available());
+            }
+        }
+        // Where the CPU has AVX2, the eight-lane loop did run.
+        assert_eq!(lanes8 > 0, super::super::wide8::available());
+    }
+
+    /// The plain twin of [`Band::unpack_colours`]: each pixel's 3 bytes.
+    fn unpack_colours_plain(band: &Band, rgb: &mut [u8]) {
+        for (&v, o) in band.id.iter().zip(rgb.chunks_exact_mut(3)) {
+            o.copy_from_slice(&v.to_le_bytes()[..3]);
+        }
+    }
+
+    /// Unpacking four pixels at a time gives the plain twin's bytes for
+    /// every length (with and without a remainder, and an output shorter
+    /// or longer than the band), whatever the ids' top bytes hold.
+    #[test]
+    fn unpack_colours_equals_plain_twin() {
+        let mut seed = 7u32;
+        for n in 0..23usize {
+            let mut b = Band::default();
+            b.reset(0, 1, n as i64, false, 0);
+            for v in &mut b.id {
+                seed = seed.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+                *v = seed;
+            }
+            for out_len in [3 * n, 3 * n + 2, 3 * n.saturating_sub(2) + 1] {
+                let (mut fast, mut plain) = (vec![0xAAu8; out_len], vec![0xAAu8; out_len]);
+                b.unpack_colours(&mut fast);
+                unpack_colours_plain(&b, &mut plain);
+                assert_eq!(fast, plain, "{n} pixels into {out_len} bytes");
+            }
+        }
     }
 
     #[test]

@@ -1,0 +1,155 @@
+//! Stage 6, the band pass's depth loop on eight lanes (SCENE.md "Coverage
+//! and depth"): the one place with `unsafe` in the crate.
+//!
+//! On a CPU with AVX2 (detected at run time), the depth loop of an exact
+//! span runs eight samples per step in 256-bit registers: the same IEEE
+//! operations per lane as [`span`](super::span)'s four-lane loop, which is
+//! its safe twin (tested against it bit for bit in `span`'s tests), so the
+//! depths, winners and counts are the same. The only `unsafe` is the call
+//! of the function compiled for AVX2, made after the CPU was seen to have
+//! it. BENCHMARKS.md ("Run 5") has what it saves.
+
+/// Whether this CPU runs the eight-lane loop (AVX2), asked once and
+/// cached by the standard library.
+#[inline]
+pub fn available() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// The depth loop over the first multiple of eight samples of `depth` and
+/// `ids` (the same length), column `c_lo` first: a sample's depth is
+/// `row_depth + plane_a * ((c + 0.5) * inv_samples - plane_x0)` at its
+/// column `c`; where it is strictly greater than the stored depth, the
+/// sample takes it and `payload`. Returns the samples done and the wins
+/// among them, or `None` (nothing done) where the CPU lacks AVX2.
+#[inline]
+#[allow(clippy::too_many_arguments)]
+pub fn row_span(
+    depth: &mut [f32],
+    ids: &mut [u32],
+    c_lo: i32,
+    inv_samples: f32,
+    row_depth: f32,
+    plane_a: f32,
+    plane_x0: f32,
+    payload: u32,
+) -> Option<(usize, u32)> {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if available() {
+            // SAFETY: `row_span_avx2` needs only AVX2, which this CPU has
+            // (checked just above); it reads and writes through safe
+            // slices only.
+            #[allow(unsafe_code)]
+            return Some(unsafe {
+                row_span_avx2(
+                    depth,
+                    ids,
+                    c_lo,
+                    inv_samples,
+                    row_depth,
+                    plane_a,
+                    plane_x0,
+                    payload,
+                )
+            });
+        }
+    }
+    let _ = (
+        depth,
+        ids,
+        c_lo,
+        inv_samples,
+        row_depth,
+        plane_a,
+        plane_x0,
+        payload,
+    );
+    None
+}
+
+/// [`row_span`]'s loop compiled for AVX2: per lane the operations of
+/// `span::row_span` (`cvtepi32_ps` rounds to nearest as `as f32` does; no
+/// fused multiply-add; `z > d` as an ordered compare, false with a NaN).
+/// `unsafe` only for the loads and stores of eight-element chunks.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[allow(clippy::too_many_arguments, unsafe_code)]
+fn row_span_avx2(
+    depth: &mut [f32],
+    ids: &mut [u32],
+    c_lo: i32,
+    inv_samples: f32,
+    row_depth: f32,
+    plane_a: f32,
+    plane_x0: f32,
+    payload: u32,
+) -> (usize, u32) {
+    use std::arch::x86_64::{
+        _mm256_add_epi32, _mm256_add_ps, _mm256_blendv_epi8, _mm256_castps_si256, _mm256_cmp_ps,
+        _mm256_cvtepi32_ps, _mm256_extract_epi32, _mm256_loadu_ps, _mm256_loadu_si256,
+        _mm256_max_ps, _mm256_mul_ps, _mm256_set1_epi32, _mm256_set1_ps, _mm256_setr_epi32,
+        _mm256_setzero_si256, _mm256_storeu_ps, _mm256_storeu_si256, _mm256_sub_epi32,
+        _mm256_sub_ps, _CMP_GT_OQ,
+    };
+    const LANES: usize = 8;
+    let n = depth.len().min(ids.len()) / LANES * LANES;
+    let (half, inv, rd, a, x0) = (
+        _mm256_set1_ps(0.5),
+        _mm256_set1_ps(inv_samples),
+        _mm256_set1_ps(row_depth),
+        _mm256_set1_ps(plane_a),
+        _mm256_set1_ps(plane_x0),
+    );
+    #[allow(clippy::cast_possible_wrap)]
+    let pv = _mm256_set1_epi32(payload as i32);
+    let step = _mm256_set1_epi32(8);
+    // Columns are below 2^25 (fixed.rs): the adds do not wrap.
+    let mut col = _mm256_add_epi32(
+        _mm256_set1_epi32(c_lo),
+        _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7),
+    );
+    let mut wins = _mm256_setzero_si256();
+    for (d8, i8) in depth[..n]
+        .chunks_exact_mut(LANES)
+        .zip(ids[..n].chunks_exact_mut(LANES))
+    {
+        let px = _mm256_mul_ps(_mm256_add_ps(_mm256_cvtepi32_ps(col), half), inv);
+        let z = _mm256_add_ps(rd, _mm256_mul_ps(a, _mm256_sub_ps(px, x0)));
+        // SAFETY: `d8` and `i8` are chunks of exactly eight 4-byte
+        // elements, so each unaligned 32-byte load and store stays inside
+        // its chunk, which this loop borrows mutably.
+        let d = unsafe { _mm256_loadu_ps(d8.as_ptr()) };
+        let win = _mm256_cmp_ps::<_CMP_GT_OQ>(z, d);
+        let wini = _mm256_castps_si256(win);
+        let old = unsafe { _mm256_loadu_si256(i8.as_ptr().cast()) };
+        // `max(z, d)` is `z > d ? z : d` lane by lane (with `d` for equal
+        // zeros and any NaN): the select, which as a blend the compiler
+        // would make a masked store (slow on some CPUs).
+        unsafe { _mm256_storeu_ps(d8.as_mut_ptr(), _mm256_max_ps(z, d)) };
+        unsafe { _mm256_storeu_si256(i8.as_mut_ptr().cast(), _mm256_blendv_epi8(old, pv, wini)) };
+        // A winning lane is -1: subtracting counts it.
+        wins = _mm256_sub_epi32(wins, wini);
+        col = _mm256_add_epi32(col, step);
+    }
+    let lanes = [
+        _mm256_extract_epi32::<0>(wins),
+        _mm256_extract_epi32::<1>(wins),
+        _mm256_extract_epi32::<2>(wins),
+        _mm256_extract_epi32::<3>(wins),
+        _mm256_extract_epi32::<4>(wins),
+        _mm256_extract_epi32::<5>(wins),
+        _mm256_extract_epi32::<6>(wins),
+        _mm256_extract_epi32::<7>(wins),
+    ];
+    #[allow(clippy::cast_sign_loss)]
+    let won = lanes.iter().sum::<i32>() as u32;
+    (n, won)
+}
