@@ -121,9 +121,21 @@ impl Mesh {
 
         // A UTF-8 byte-order mark some editors write is not a keyword.
         let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-        for (i, raw) in text.lines().enumerate() {
+        let mut lines = text.lines().enumerate();
+        while let Some((i, raw)) = lines.next() {
             let line_no = i + 1;
-            let content = raw.split('#').next().unwrap_or("");
+            let mut logical = std::borrow::Cow::Borrowed(raw.split('#').next().unwrap_or(""));
+            // A `\` ending a line joins the next one to it (the OBJ
+            // format's line continuation); errors name the first line.
+            while let Some(head) = logical.trim_end().strip_suffix('\\') {
+                let head = head.to_string();
+                let Some((_, next)) = lines.next() else {
+                    logical = head.into();
+                    break;
+                };
+                logical = format!("{head} {}", next.split('#').next().unwrap_or("")).into();
+            }
+            let content: &str = &logical;
             let mut words = content.split_whitespace();
             let Some(keyword) = words.next() else {
                 continue;
@@ -256,6 +268,11 @@ impl Mesh {
         // Materials: key by key from the MTL files, else the model's own.
         let mut library: HashMap<String, MtlEntry> = HashMap::new();
         for (line, name) in &mtl_libs {
+            // Some exporters quote a name with spaces.
+            let name = &name
+                .strip_prefix('"')
+                .and_then(|n| n.strip_suffix('"'))
+                .map_or_else(|| name.clone(), str::to_string);
             let candidates: Vec<String> = std::iter::once(name.clone())
                 .chain(name.split_whitespace().map(str::to_string))
                 .collect();
@@ -607,6 +624,44 @@ mod tests {
     fn byte_order_mark_and_crlf_line_ends_are_read() {
         let m = parse("\u{feff}v 0 0 0\r\nv 1 0 0\r\nv 0 1 0\r\nf 1 2 3\r\n").unwrap();
         assert_eq!((m.positions.len(), m.polygons.len()), (3, 1));
+    }
+
+    /// A `\\` ending a line continues it on the next (CRLF too, and
+    /// before a comment); an error after a joined line names its first
+    /// line; a backslash on the last line is dropped.
+    #[test]
+    fn backslash_continues_a_line() {
+        let m = parse(
+            "v 0 0 0\nv 1 0 \\\r\n 0\nv 0 1 0\nv 1 1 0\nf 1 2 \\ # two more\n 3 \\\n4\nf 1 2 3 \\",
+        )
+        .unwrap();
+        assert_eq!(m.positions.len(), 4);
+        assert_eq!(m.positions[1], Vec3::new(1.0, 0.0, 0.0));
+        assert_eq!(m.polygons.len(), 2);
+        assert_eq!(m.polygons[0].count, 4);
+        assert_eq!(m.polygons[0].line, 6);
+        assert_eq!(m.polygons[1].line, 9);
+        assert!(err("v 0 0 \\\n0\nv 1 0 0\nv 0 1 0\nf 1 2 \\\n 9\n")
+            .starts_with("m.obj: line 5: vertex index 9"));
+    }
+
+    /// `mtllib "a b.mtl"` reads `a b.mtl`.
+    #[test]
+    fn quoted_material_library_names_are_unquoted() {
+        let obj = "mtllib \"a b.mtl\"\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl red\nf 1 2 3\n";
+        let mut asked = Vec::new();
+        let m = Mesh::parse(
+            obj,
+            Path::new("m.obj"),
+            &Material::MODEL_DEFAULT,
+            &mut |name| {
+                asked.push(name.to_string());
+                Ok("newmtl red\nKd 1 0 0\n".to_string())
+            },
+        )
+        .unwrap();
+        assert_eq!(asked, vec!["a b.mtl".to_string()]);
+        assert_eq!(m.materials[1].kd, Vec3::X);
     }
 
     #[test]
