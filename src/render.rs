@@ -1219,9 +1219,9 @@ impl ChunkJob<'_> {
         attrs: &[[f64; ATTRS]; 3],
         back: bool,
     ) {
-        let px = sv.map(|t| t.x.to_px());
-        let py = sv.map(|t| t.y.to_px());
-        let basis = PlaneBasis::new(px, py);
+        // The basis of `PlaneBasis::new` at the pixel positions, its vertex
+        // order found on the snapped integers (the same bits).
+        let basis = PlaneBasis::from_snapped(sv.map(|t| t.x.0), sv.map(|t| t.y.0));
         // Gouraud with one side lit: the other side's planes are never
         // read (the shader reads the side the setup shows).
         let unread = if self.one_side && self.ctx.scene.shading == Shading::Gouraud {
