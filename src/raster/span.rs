@@ -201,6 +201,76 @@ fn row_small(
     n
 }
 
+/// [`row_small`], its first multiple of eight samples by
+/// [`wide8::row_small`](super::wide8::row_small) where `wide8` is asked for
+/// and the CPU has it (the same bits: the same operations per lane; the
+/// edge values after `done` samples are `e + done * step`, wrapping, as
+/// `done` wrapping steps make them).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn row_small_any(
+    wide8: bool,
+    depth: &mut [f32],
+    ids: &mut [u32],
+    e: [i32; 3],
+    step: [i32; 3],
+    c_lo: i32,
+    inv_samples: f32,
+    row_depth: f32,
+    plane_a: f32,
+    plane_x0: f32,
+    payload: u32,
+) -> RowCount {
+    let wide = if wide8 && depth.len() >= 8 {
+        super::wide8::row_small(
+            depth,
+            ids,
+            e,
+            step,
+            c_lo,
+            inv_samples,
+            row_depth,
+            plane_a,
+            plane_x0,
+            payload,
+        )
+    } else {
+        None
+    };
+    let Some((done, tested, written)) = wide else {
+        return row_small(
+            depth,
+            ids,
+            e,
+            step,
+            c_lo,
+            inv_samples,
+            row_depth,
+            plane_a,
+            plane_x0,
+            payload,
+        );
+    };
+    #[allow(clippy::cast_possible_truncation, clippy::cast_possible_wrap)]
+    let d = done as i32;
+    let rest = row_small(
+        &mut depth[done..],
+        &mut ids[done..],
+        [0, 1, 2].map(|i| e[i].wrapping_add(step[i].wrapping_mul(d))),
+        step,
+        c_lo.wrapping_add(d),
+        inv_samples,
+        row_depth,
+        plane_a,
+        plane_x0,
+        payload,
+    );
+    RowCount {
+        tested: tested + rest.tested,
+        written: written + rest.written,
+    }
+}
+
 /// A small triangle's rows of at most `4 G` samples, as `G` groups of four
 /// lanes (which may run past the bounds, never past the band's row: the
 /// lanes past the bounds are masked off and store back what they read).
@@ -632,7 +702,8 @@ impl Band {
                     let (lo, hi) = (setup.cols.0, setup.cols.1);
                     let o = base + usize::try_from(lo).unwrap_or(0);
                     let len = usize::try_from(hi - lo + 1).unwrap_or(0);
-                    let n = row_small(
+                    let n = row_small_any(
+                        self.wide8,
                         &mut self.depth[o..o + len],
                         &mut self.id[o..o + len],
                         e.start,
@@ -1037,6 +1108,62 @@ mod tests {
         }
         // Where the CPU has AVX2, the eight-lane loop did run.
         assert_eq!(lanes8 > 0, super::super::wide8::available());
+    }
+
+    /// The eight-lane small-triangle row loop gives the scalar loop's
+    /// depths, winners and counts bit for bit: random edge values around
+    /// zero (inside, outside and on edges), steps of both signs, stored
+    /// depths with equal values, zeros of both signs, infinities and NaN.
+    #[test]
+    fn eight_lane_small_row_equals_scalar_twin() {
+        let mut seed = 777u64;
+        let mut rnd = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 33) as u32
+        };
+        let specials = [
+            0.0f32,
+            -0.0,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::NAN,
+            0.5,
+        ];
+        let mut wide_runs = 0;
+        for case in 0..4000 {
+            let len = case % 45;
+            let c_lo = (rnd() % 3000) as i32;
+            let inv_s = [1.0f32, 0.5, 0.25][case % 3];
+            let a = (rnd() as f32 / u32::MAX as f32 - 0.5) * 1e-2;
+            let x0 = rnd() as f32 / 11.0;
+            let rd = rnd() as f32 / u32::MAX as f32;
+            let e = [0; 3].map(|_| (rnd() % 3000) as i32 - 300);
+            let step = [0; 3].map(|_| (rnd() % 200) as i32 - 100);
+            let depth: Vec<f32> = (0..len)
+                .map(|k| match rnd() % 4 {
+                    0 => specials[(rnd() % 6) as usize],
+                    1 => rd + a * (((c_lo + k as i32) as f32 + 0.5) * inv_s - x0),
+                    _ => rnd() as f32 / u32::MAX as f32,
+                })
+                .collect();
+            let ids: Vec<u32> = (0..len).map(|_| rnd()).collect();
+            let (mut d1, mut i1) = (depth.clone(), ids.clone());
+            let (mut d8, mut i8) = (depth.clone(), ids.clone());
+            let n1 = row_small(&mut d1, &mut i1, e, step, c_lo, inv_s, rd, a, x0, 5);
+            let n8 = row_small_any(true, &mut d8, &mut i8, e, step, c_lo, inv_s, rd, a, x0, 5);
+            let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&d1), bits(&d8), "case {case}");
+            assert_eq!(i1, i8, "case {case}");
+            assert_eq!(
+                (n1.tested, n1.written),
+                (n8.tested, n8.written),
+                "case {case}"
+            );
+            wide_runs += usize::from(len >= 8 && n1.tested > 0);
+        }
+        assert!(wide_runs > 1000, "{wide_runs}");
     }
 
     /// The plain twin of [`Band::unpack_colours`]: each pixel's 3 bytes.

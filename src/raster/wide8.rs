@@ -153,3 +153,158 @@ fn row_span_avx2(
     let won = lanes.iter().sum::<i32>() as u32;
     (n, won)
 }
+
+/// The depth loop of one row of a small triangle (`span::row_small`) over
+/// the first multiple of eight samples: inside where the three 32-bit edge
+/// values `e` (stepping by `step` a sample, wrapping) are all non-negative,
+/// then the strict nearer-than test. Returns the samples done, the inside
+/// samples and the wins among them, or `None` (nothing done) where the CPU
+/// lacks AVX2.
+#[inline]
+#[allow(clippy::too_many_arguments)]
+pub fn row_small(
+    depth: &mut [f32],
+    ids: &mut [u32],
+    e: [i32; 3],
+    step: [i32; 3],
+    c_lo: i32,
+    inv_samples: f32,
+    row_depth: f32,
+    plane_a: f32,
+    plane_x0: f32,
+    payload: u32,
+) -> Option<(usize, u32, u32)> {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if available() {
+            // SAFETY: `row_small_avx2` needs only AVX2, which this CPU has
+            // (checked just above).
+            #[allow(unsafe_code)]
+            return Some(unsafe {
+                row_small_avx2(
+                    depth,
+                    ids,
+                    e,
+                    step,
+                    c_lo,
+                    inv_samples,
+                    row_depth,
+                    plane_a,
+                    plane_x0,
+                    payload,
+                )
+            });
+        }
+    }
+    let _ = (
+        depth,
+        ids,
+        e,
+        step,
+        c_lo,
+        inv_samples,
+        row_depth,
+        plane_a,
+        plane_x0,
+        payload,
+    );
+    None
+}
+
+/// [`row_small`]'s loop compiled for AVX2: per lane the operations of
+/// `span::row_small`. A lane outside the triangle competes with depth
+/// `-inf`, which is never nearer (`max(-inf, d)` is `d`, and `-inf > d`
+/// is false for every `d`, NaN included), so one `max` stores the depth.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[allow(clippy::too_many_arguments, unsafe_code)]
+fn row_small_avx2(
+    depth: &mut [f32],
+    ids: &mut [u32],
+    e: [i32; 3],
+    step: [i32; 3],
+    c_lo: i32,
+    inv_samples: f32,
+    row_depth: f32,
+    plane_a: f32,
+    plane_x0: f32,
+    payload: u32,
+) -> (usize, u32, u32) {
+    use std::arch::x86_64::{
+        __m256i, _mm256_add_epi32, _mm256_add_ps, _mm256_blendv_epi8, _mm256_blendv_ps,
+        _mm256_castps_si256, _mm256_castsi256_ps, _mm256_cmp_ps, _mm256_cmpgt_epi32,
+        _mm256_cvtepi32_ps, _mm256_extract_epi32, _mm256_loadu_ps, _mm256_loadu_si256,
+        _mm256_max_ps, _mm256_mul_ps, _mm256_mullo_epi32, _mm256_or_si256, _mm256_set1_epi32,
+        _mm256_set1_ps, _mm256_setr_epi32, _mm256_setzero_si256, _mm256_storeu_ps,
+        _mm256_storeu_si256, _mm256_sub_epi32, _mm256_sub_ps, _CMP_GT_OQ,
+    };
+    const LANES: usize = 8;
+    let n = depth.len().min(ids.len()) / LANES * LANES;
+    let (half, inv, rd, a, x0, far) = (
+        _mm256_set1_ps(0.5),
+        _mm256_set1_ps(inv_samples),
+        _mm256_set1_ps(row_depth),
+        _mm256_set1_ps(plane_a),
+        _mm256_set1_ps(plane_x0),
+        _mm256_set1_ps(f32::NEG_INFINITY),
+    );
+    #[allow(clippy::cast_possible_wrap)]
+    let pv = _mm256_set1_epi32(payload as i32);
+    let k = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+    // Lane l of edge i: e[i] + l step[i], wrapping as the scalar adds do.
+    let mut ev = [0, 1, 2].map(|i| {
+        _mm256_add_epi32(
+            _mm256_set1_epi32(e[i]),
+            _mm256_mullo_epi32(k, _mm256_set1_epi32(step[i])),
+        )
+    });
+    let estep = step.map(|s| _mm256_set1_epi32(s.wrapping_mul(8)));
+    let minus_one = _mm256_set1_epi32(-1);
+    let mut col = _mm256_add_epi32(_mm256_set1_epi32(c_lo), k);
+    let col_step = _mm256_set1_epi32(8);
+    let (mut tested, mut wins): (__m256i, __m256i) =
+        (_mm256_setzero_si256(), _mm256_setzero_si256());
+    for (d8, i8) in depth[..n]
+        .chunks_exact_mut(LANES)
+        .zip(ids[..n].chunks_exact_mut(LANES))
+    {
+        let px = _mm256_mul_ps(_mm256_add_ps(_mm256_cvtepi32_ps(col), half), inv);
+        let z = _mm256_add_ps(rd, _mm256_mul_ps(a, _mm256_sub_ps(px, x0)));
+        // All ones where (e0 | e1 | e2) >= 0.
+        let inside = _mm256_cmpgt_epi32(
+            _mm256_or_si256(_mm256_or_si256(ev[0], ev[1]), ev[2]),
+            minus_one,
+        );
+        let zin = _mm256_blendv_ps(far, z, _mm256_castsi256_ps(inside));
+        // SAFETY: `d8` and `i8` are chunks of exactly eight 4-byte
+        // elements, so each unaligned 32-byte load and store stays inside
+        // its chunk, which this loop borrows mutably.
+        let d = unsafe { _mm256_loadu_ps(d8.as_ptr()) };
+        let win = _mm256_castps_si256(_mm256_cmp_ps::<_CMP_GT_OQ>(zin, d));
+        let old = unsafe { _mm256_loadu_si256(i8.as_ptr().cast()) };
+        unsafe { _mm256_storeu_ps(d8.as_mut_ptr(), _mm256_max_ps(zin, d)) };
+        unsafe { _mm256_storeu_si256(i8.as_mut_ptr().cast(), _mm256_blendv_epi8(old, pv, win)) };
+        tested = _mm256_sub_epi32(tested, inside);
+        wins = _mm256_sub_epi32(wins, win);
+        for (v, s) in ev.iter_mut().zip(&estep) {
+            *v = _mm256_add_epi32(*v, *s);
+        }
+        col = _mm256_add_epi32(col, col_step);
+    }
+    let sum = |v: __m256i| {
+        let lanes = [
+            _mm256_extract_epi32::<0>(v),
+            _mm256_extract_epi32::<1>(v),
+            _mm256_extract_epi32::<2>(v),
+            _mm256_extract_epi32::<3>(v),
+            _mm256_extract_epi32::<4>(v),
+            _mm256_extract_epi32::<5>(v),
+            _mm256_extract_epi32::<6>(v),
+            _mm256_extract_epi32::<7>(v),
+        ];
+        #[allow(clippy::cast_sign_loss)]
+        let s = lanes.iter().sum::<i32>() as u32;
+        s
+    };
+    (n, sum(tested), sum(wins))
+}
