@@ -88,6 +88,37 @@ pub struct WorldModel {
     /// [`WorldModel::triangles`] order: `corner_vertex` of its `corners`,
     /// gathered once here so that a frame's setup reads one array, not two.
     pub triangle_vertices: Vec<[u32; 3]>,
+    /// Per corner, its index into [`WorldModel::light_keys`] (empty unless
+    /// vertex normals were made): corners with the same vertex, corner
+    /// normal (by bits) and material share one, so gouraud lights each
+    /// distinct key once a frame.
+    pub corner_slot: Vec<u32>,
+    /// The distinct (vertex, corner normal, material) of the corners, in
+    /// the order of their first corner (empty unless vertex normals).
+    pub light_keys: Vec<LightKey>,
+}
+
+/// What a gouraud vertex colour depends on besides the frame: the vertex
+/// (its position), the corner normal and the face's material.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LightKey {
+    /// Index into [`WorldModel::positions64`].
+    pub vertex: u32,
+    /// Index into [`WorldModel::materials`].
+    pub material: u32,
+    /// The unit corner normal.
+    pub normal: Vec3,
+}
+
+impl LightKey {
+    /// Whether `self` is the key (`vertex`, normal of bits `normal_bits`,
+    /// `material`).
+    #[inline]
+    fn is(&self, vertex: u32, normal_bits: [u32; 3], material: u32) -> bool {
+        self.vertex == vertex
+            && self.material == material
+            && self.normal.to_array().map(f32::to_bits) == normal_bits
+    }
 }
 
 /// Places `mesh` in the world as `spec` says. Vertex normals are computed
@@ -159,6 +190,11 @@ pub fn prepare_with(
     } else {
         Vec::new()
     };
+    let (corner_slot, light_keys) = if vertex_normals {
+        light_slots(mesh, &corner_normals)
+    } else {
+        (Vec::new(), Vec::new())
+    };
 
     let closed_outward = is_closed_outward(&corner_positions, &triangles);
     let bounds = positions64
@@ -183,7 +219,73 @@ pub fn prepare_with(
         positions64,
         corner_vertex,
         triangle_vertices,
+        corner_slot,
+        light_keys,
     }
+}
+
+/// The distinct (vertex, normal bits, material) keys of `mesh`'s corners,
+/// in the order of their first corner, and each corner's index into them
+/// (`corner_normals` one per corner).
+///
+/// Each vertex keeps a chain of its keys, searched in full, so a corner
+/// costs a few comparisons and no hashing; a vertex with more than
+/// `CHAIN` keys (the apex of a big faceted fan) puts the rest in one hash
+/// map, so no vertex costs more than `CHAIN` comparisons a corner.
+fn light_slots(mesh: &Mesh, corner_normals: &[Vec3]) -> (Vec<u32>, Vec<LightKey>) {
+    const CHAIN: usize = 16;
+    const END: u32 = u32::MAX;
+    let mut slot_of = vec![0u32; mesh.corners.len()];
+    let mut keys: Vec<LightKey> =
+        Vec::with_capacity(mesh.positions.len() + mesh.positions.len() / 2);
+    // Per vertex its latest key in the chain; per key the one before.
+    let mut head = vec![END; mesh.positions.len()];
+    let mut next: Vec<u32> = Vec::with_capacity(keys.capacity());
+    let mut overflow: HashMap<(u32, [u32; 3], u32), u32> = HashMap::default();
+    for poly in &mesh.polygons {
+        let first = poly.first as usize;
+        let range = first..first + poly.count as usize;
+        for ((c, normal), slot) in mesh.corners[range.clone()]
+            .iter()
+            .zip(&corner_normals[range.clone()])
+            .zip(&mut slot_of[range])
+        {
+            let (vertex, material) = (c.position, poly.material);
+            let bits = normal.to_array().map(f32::to_bits);
+            let mut s = head.get(vertex as usize).copied().unwrap_or(END);
+            let mut walked = 0;
+            while s != END && !keys[s as usize].is(vertex, bits, material) {
+                s = next[s as usize];
+                walked += 1;
+            }
+            if s == END {
+                let fresh = u32::try_from(keys.len()).unwrap_or(END);
+                if walked < CHAIN {
+                    if let Some(h) = head.get_mut(vertex as usize) {
+                        next.push(*h);
+                        *h = fresh;
+                    } else {
+                        next.push(END);
+                    }
+                    s = fresh;
+                } else {
+                    s = *overflow.entry((vertex, bits, material)).or_insert(fresh);
+                    if s == fresh {
+                        next.push(END);
+                    }
+                }
+                if s == fresh {
+                    keys.push(LightKey {
+                        vertex,
+                        material,
+                        normal: *normal,
+                    });
+                }
+            }
+            *slot = s;
+        }
+    }
+    (slot_of, keys)
 }
 
 /// `N = (P1 - P0) x (P2 - P0)` for a triangle, Newell's vector for more
@@ -591,7 +693,7 @@ fn is_closed_outward(corner_positions: &[Vec3], triangles: &[WorldTriangle]) -> 
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
     thread_local! {
@@ -816,6 +918,78 @@ mod tests {
         let mesh = parse_obj(text);
         let w = prepare_with(&DMat4::IDENTITY, 30.0, &mesh, true);
         assert!(w.corner_normals.iter().all(|n| *n == Vec3::Z));
+    }
+
+    /// A square of two triangles (material 0) and a bent flap of two
+    /// (`red`, at 45 degrees: a seam at crease 30) sharing an edge, one
+    /// `red` triangle coplanar with the square, and a 40-triangle cone
+    /// (`plain`) whose apex has 40 normals (each face's sum with its
+    /// neighbours within the crease: more than the per-vertex chain holds).
+    pub(crate) fn seam_mesh() -> Mesh {
+        let mut obj = String::from(
+            "mtllib a.mtl\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 2 0 1\nv 2 1 1\nv 0 -1 0\n\
+             v 3 3 3\n",
+        );
+        for i in 0..40 {
+            let a = std::f64::consts::TAU * f64::from(i) / 40.0;
+            obj += &format!("v {} {} 2\n", 3.0 + a.cos(), 3.0 + a.sin());
+        }
+        obj += "f 1 2 3\nf 1 3 4\nusemtl red\nf 2 5 6\nf 2 6 3\nf 7 2 1\nusemtl plain\n";
+        for i in 0..40 {
+            obj += &format!("f 8 {} {}\n", 9 + i, 9 + (i + 1) % 40);
+        }
+        Mesh::parse(
+            &obj,
+            std::path::Path::new("m.obj"),
+            &Material::MODEL_DEFAULT,
+            &mut |_| Ok("newmtl red\nKd 1 0 0\nKs 0.5\nNs 20\nnewmtl plain\nKd 0 0 1\n".into()),
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn corners_share_a_light_slot_exactly_when_their_keys_are_equal() {
+        let mesh = seam_mesh();
+        let w = prepare_with(&DMat4::IDENTITY, 30.0, &mesh, true);
+        let n = mesh.corners.len();
+        assert_eq!(w.corner_slot.len(), n);
+        let mut material = vec![0; n];
+        for p in &mesh.polygons {
+            material[p.first as usize..(p.first + p.count) as usize].fill(p.material);
+        }
+        let key = |c: usize| {
+            (
+                w.corner_vertex[c],
+                w.corner_normals[c].to_array().map(f32::to_bits),
+                material[c],
+            )
+        };
+        for a in 0..n {
+            let k = w.light_keys[w.corner_slot[a] as usize];
+            assert!(k.is(key(a).0, key(a).1, key(a).2), "corner {a}: {k:?}");
+            for b in 0..n {
+                assert_eq!(
+                    w.corner_slot[a] == w.corner_slot[b],
+                    key(a) == key(b),
+                    "corners {a} and {b}"
+                );
+            }
+        }
+        // Every key is some corner's.
+        let mut used = vec![false; w.light_keys.len()];
+        w.corner_slot.iter().for_each(|&s| used[s as usize] = true);
+        assert!(used.iter().all(|&u| u));
+        // The seam, the two materials at one normal and the cone's apex all
+        // split: vertex 1 (index 0) has two keys (material 0 and red, both
+        // +Z), the shared edge's vertices three, the apex 40.
+        let keys_at = |v: u32| w.light_keys.iter().filter(|k| k.vertex == v).count();
+        assert_eq!(keys_at(0), 2);
+        assert_eq!(keys_at(1), 3);
+        assert_eq!(keys_at(2), 2);
+        assert_eq!(keys_at(7), 40);
+        // Without vertex normals there are none.
+        let flat = prepare_with(&DMat4::IDENTITY, 30.0, &mesh, false);
+        assert!(flat.corner_slot.is_empty() && flat.light_keys.is_empty());
     }
 
     #[test]

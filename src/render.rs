@@ -62,6 +62,11 @@ pub struct Options {
     /// Exact spans' depth loops eight lanes at a time on CPUs with AVX2
     /// (else four).
     pub wide8: bool,
+    /// Gouraud: light each distinct (vertex, corner normal, material) of
+    /// the frame's models once, both sides, into a table that the
+    /// triangles' corners read (else light every corner of every triangle
+    /// set up, as it comes).
+    pub vertex_light_table: bool,
 }
 
 impl Default for Options {
@@ -78,6 +83,7 @@ impl Default for Options {
             one_side: true,
             eager_front: true,
             wide8: true,
+            vertex_light_table: true,
         }
     }
 }
@@ -97,6 +103,7 @@ impl Options {
         one_side: false,
         eager_front: false,
         wide8: false,
+        vertex_light_table: false,
     };
 }
 
@@ -397,6 +404,11 @@ struct Scratch {
     lights: Vec<EyeLight>,
     /// Per model, what its chunks need.
     model_frames: Vec<ModelFrame>,
+    /// Gouraud with [`Options::vertex_light_table`]: the clamped colours,
+    /// front then back, of every [`crate::prepare::LightKey`] of the models
+    /// (each model's from its [`ModelFrame::light_base`]; a model rejected
+    /// whole keeps stale ones, never read).
+    vertex_light: Vec<[f32; ATTRS]>,
 }
 
 impl Renderer {
@@ -694,15 +706,18 @@ pub fn corner_from_eye(model: &WorldModel, corner: usize, eye: DVec3) -> DVec3 {
 ///
 /// `side`: for gouraud, which side's colours to light (`None`: both; the
 /// other side's stay 0, for a triangle known to show only one side).
+/// `lit`: for gouraud, the model's part of the frame's vertex light table
+/// (`Scratch::vertex_light`), read instead of lighting when given.
 fn corner_attrs(
     ctx: &ShadeContext<'_>,
     model: &WorldModel,
     corner: usize,
     face: u32,
     side: Option<bool>,
+    lit: Option<&[[f32; ATTRS]]>,
 ) -> [f32; ATTRS] {
     let vertex = model.corner_vertex[corner] as usize;
-    corner_attrs_at(ctx, model, vertex, corner, face, side)
+    corner_attrs_at(ctx, model, vertex, corner, face, side, lit)
 }
 
 /// [`corner_attrs`] of a corner whose vertex index (`corner_vertex[corner]`)
@@ -715,19 +730,31 @@ fn corner_attrs_at(
     corner: usize,
     face: u32,
     side: Option<bool>,
+    lit: Option<&[[f32; ATTRS]]>,
 ) -> [f32; ATTRS] {
     // `corner_from_eye`, from the vertex index.
-    let p = model.positions64[vertex] - ctx.eye;
-    let p32 = p.as_vec3();
+    let from_eye = || model.positions64[vertex] - ctx.eye;
     let mut a = [0.0f32; ATTRS];
     match ctx.scene.shading {
         Shading::Flat => {}
-        Shading::Faceted => a[..3].copy_from_slice(&p32.to_array()),
+        Shading::Faceted => a[..3].copy_from_slice(&from_eye().as_vec3().to_array()),
         Shading::Phong => {
-            a[..3].copy_from_slice(&p32.to_array());
+            a[..3].copy_from_slice(&from_eye().as_vec3().to_array());
             a[3..].copy_from_slice(&model.corner_normals[corner].to_array());
         }
         Shading::Gouraud => {
+            if let Some(table) = lit {
+                // `light_vertices` made these from the same p, n and m.
+                let c = &table[model.corner_slot[corner] as usize];
+                if side != Some(true) {
+                    a[..3].copy_from_slice(&c[..3]);
+                }
+                if side != Some(false) {
+                    a[3..].copy_from_slice(&c[3..]);
+                }
+                return a;
+            }
+            let p = from_eye();
             let n = model.corner_normals[corner];
             let f = &model.faces[face as usize];
             let m = &model.materials[f.material as usize];
@@ -753,6 +780,7 @@ fn triangle_attrs(
     vi: [u32; 3],
     sv: &[ScreenVertex; 3],
     side: Option<bool>,
+    lit: Option<&[[f32; ATTRS]]>,
 ) -> [[f64; ATTRS]; 3] {
     let mut a = [[0.0; ATTRS]; 3];
     for k in 0..3 {
@@ -763,6 +791,7 @@ fn triangle_attrs(
             tri.corners[k] as usize,
             tri.face,
             side,
+            lit,
         );
         a[k] = raw.map(|x| f64::from(x) * sv[k].inv_w);
     }
@@ -791,6 +820,9 @@ struct ModelFrame {
     slot_base: u32,
     vert_base: usize,
     tri_base: usize,
+    /// Where its [`WorldModel::light_keys`]' colours start in
+    /// `Scratch::vertex_light`.
+    light_base: usize,
 }
 
 /// Transforms every vertex and sets up every triangle of the frame into
@@ -819,7 +851,8 @@ fn build_setups(
     let models = &ctx.world.models;
     let mut frames = std::mem::take(&mut scratch.model_frames);
     frames.clear();
-    let (mut slot_base, mut vert_base, mut tri_base) = (0u32, 0usize, 0usize);
+    let (mut slot_base, mut vert_base, mut tri_base, mut light_base) =
+        (0u32, 0usize, 0usize, 0usize);
     for model in models {
         let cull_back = match scene.cull {
             Cull::None => false,
@@ -834,10 +867,12 @@ fn build_setups(
             slot_base,
             vert_base,
             tri_base,
+            light_base,
         });
         slot_base = slot_base.saturating_add(u32::try_from(model.faces.len()).unwrap_or(u32::MAX));
         vert_base += model.positions64.len();
         tri_base += model.triangles.len();
+        light_base += model.light_keys.len();
     }
     // Step 1: every vertex once: which planes it is outside and (inside
     // all of them) its snapped screen position.
@@ -856,6 +891,16 @@ fn build_setups(
                 }
             });
     }
+    // Gouraud: every distinct vertex colour once, both sides (in parallel).
+    let light_table = options.vertex_light_table
+        && scene.shading == Shading::Gouraud
+        && models
+            .iter()
+            .all(|m| m.corner_slot.len() == m.corner_positions.len());
+    if light_table {
+        light_vertices(ctx, &frames, light_base, &mut scratch.vertex_light);
+    }
+    let vertex_light = &scratch.vertex_light;
     // Step 2: the triangles in chunks (in parallel), each chunk's setups
     // in draw order and binned.
     let mut chunk = CHUNK;
@@ -888,6 +933,7 @@ fn build_setups(
         one_side: options.one_side,
         eager_front,
         keep_draws,
+        vertex_light: light_table.then_some(&vertex_light[..]),
     };
     set.chunks[..n_chunks]
         .par_iter_mut()
@@ -902,6 +948,40 @@ fn build_setups(
         stats.faces_shaded += c.stats.faces_shaded;
     }
     scratch.model_frames = frames;
+}
+
+/// Fills `table` (grown to `n` entries, kept between frames) with the
+/// clamped gouraud colours of every [`crate::prepare::LightKey`] of every
+/// model not rejected whole: front (`n`) then back (`-n`), lit at the
+/// vertex's `P - eye` in f64 with the face's material, exactly what
+/// [`corner_attrs_at`] lights for a corner of that key.
+fn light_vertices(
+    ctx: &ShadeContext<'_>,
+    frames: &[ModelFrame],
+    n: usize,
+    table: &mut Vec<[f32; ATTRS]>,
+) {
+    if table.len() < n {
+        table.resize(n, [0.0; ATTRS]);
+    }
+    for (model, mf) in ctx.world.models.iter().zip(frames) {
+        if mf.outside {
+            continue;
+        }
+        let keys = &model.light_keys;
+        table[mf.light_base..mf.light_base + keys.len()]
+            .par_chunks_mut(1024)
+            .zip(keys.par_chunks(1024))
+            .for_each(|(out, keys)| {
+                for (o, k) in out.iter_mut().zip(keys) {
+                    let p = model.positions64[k.vertex as usize] - ctx.eye;
+                    let m = &model.materials[k.material as usize];
+                    let front = clamp01(ctx.phong_from_eye(p, k.normal, m));
+                    let back = clamp01(ctx.phong_from_eye(p, -k.normal, m));
+                    *o = [front.x, front.y, front.z, back.x, back.y, back.z];
+                }
+            });
+    }
 }
 
 /// The frame's vertex transform: the rows of `clip_from_world` that the
@@ -1065,6 +1145,9 @@ struct ChunkJob<'a> {
     /// Whether the band pass reads the setups' [`Draw`]s (the direct flat
     /// path does not: it finds a face from its setup's tag).
     keep_draws: bool,
+    /// Gouraud: the frame's vertex light table (`Scratch::vertex_light`),
+    /// if the corners read it.
+    vertex_light: Option<&'a [[f32; ATTRS]]>,
 }
 
 impl ChunkJob<'_> {
@@ -1128,6 +1211,9 @@ impl ChunkJob<'_> {
         let first = range.start;
         let tris = &model.triangles[range.clone()];
         let tri_verts = &model.triangle_vertices[range];
+        let lit = self
+            .vertex_light
+            .map(|t| &t[mf.light_base..mf.light_base + model.light_keys.len()]);
         for (t, (tri, vi)) in tris.iter().zip(tri_verts).enumerate() {
             let tv = vi.map(|i| verts[i as usize]);
             let face = Face {
@@ -1157,7 +1243,7 @@ impl ChunkJob<'_> {
                 let one_side = self.one_side;
                 let drawn =
                     self.push_triangle(out, &mut st, sv, mf.cull_back, &face, |back, sv| {
-                        triangle_attrs(ctx, model, tri, *vi, sv, one_side.then_some(back))
+                        triangle_attrs(ctx, model, tri, *vi, sv, one_side.then_some(back), lit)
                     });
                 if !drawn {
                     st.rejected += 1;
@@ -1166,7 +1252,7 @@ impl ChunkJob<'_> {
             }
             let cv = [0, 1, 2].map(|k| ClipVertex {
                 clip: *self.clip_from_world * model.positions64[vi[k] as usize].extend(1.0),
-                attrs: corner_attrs(ctx, model, tri.corners[k] as usize, tri.face, None),
+                attrs: corner_attrs(ctx, model, tri.corners[k] as usize, tri.face, None, lit),
             });
             if clip_triangle(&cv, volume, &mut polygon) == ClipOutcome::Rejected {
                 st.rejected += 1;
@@ -2179,6 +2265,67 @@ mod tests {
                 _ => (self.unit() - 0.5) * 10f64.powi((self.next_u64() % 24) as i32 - 8),
             }
         }
+    }
+
+    #[test]
+    fn vertex_light_table_is_direct_gouraud_lighting_bit_for_bit() {
+        let mesh = crate::prepare::tests::seam_mesh();
+        let mut scene = Scene::parse(
+            "shading = \"gouraud\"\nambient = [0.1, 0.1, 0.1]\n\
+             [camera]\neye = [1, 2, 6]\ntarget = [1, 1, 1]\n\
+             [[light]]\nposition = [4, 5, 6]\n\
+             [[light]]\ndirection = [1, -1, 0]\nintensity = [0.3, 0.2, 0.1]\n\
+",
+            std::path::Path::new("s.toml"),
+            std::path::Path::new("."),
+        )
+        .unwrap();
+        scene.models = vec![crate::scene::ModelSpec::new("m.obj"); 2];
+        // Two models, the second moved and turned: its table part starts
+        // after the first's.
+        let turned =
+            DMat4::from_rotation_y(0.7) * DMat4::from_translation(DVec3::new(0.5, -1.0, 0.25));
+        let world = World {
+            models: vec![
+                crate::prepare::prepare_with(&DMat4::IDENTITY, 30.0, &mesh, true),
+                crate::prepare::prepare_with(&turned, 30.0, &mesh, true),
+            ],
+            vertex_normals: true,
+        };
+        let ctx = ShadeContext::new(&scene, &world, Terms::ALL);
+        let mut frames = Vec::new();
+        let mut base = 0;
+        for m in &world.models {
+            frames.push(ModelFrame {
+                outside: false,
+                cull_back: false,
+                slot_base: 0,
+                vert_base: 0,
+                tri_base: 0,
+                light_base: base,
+            });
+            base += m.light_keys.len();
+        }
+        let mut table = Vec::new();
+        light_vertices(&ctx, &frames, base, &mut table);
+        assert_eq!(table.len(), base);
+        let mut lit_back = 0;
+        for (model, mf) in world.models.iter().zip(&frames) {
+            let part = &table[mf.light_base..mf.light_base + model.light_keys.len()];
+            for tri in &model.triangles {
+                for &c in &tri.corners {
+                    for side in [None, Some(true), Some(false)] {
+                        let direct = corner_attrs(&ctx, model, c as usize, tri.face, side, None);
+                        let read =
+                            corner_attrs(&ctx, model, c as usize, tri.face, side, Some(part));
+                        assert_eq!(direct.map(f32::to_bits), read.map(f32::to_bits));
+                        lit_back += usize::from(side.is_none() && direct[3..] != [0.0; 3]);
+                    }
+                }
+            }
+        }
+        // Both sides are lit somewhere (the test compares something).
+        assert!(lit_back > 0);
     }
 
     #[test]
