@@ -196,13 +196,14 @@ pub fn prepare_with(
         (Vec::new(), Vec::new())
     };
 
-    let closed_outward = is_closed_outward(&corner_positions, &triangles);
+    let corner_vertex: Vec<u32> = mesh.corners.iter().map(|c| c.position).collect();
+    let closed_outward =
+        is_closed_outward(&positions, &corner_vertex, &corner_positions, &triangles);
     let bounds = positions64
         .iter()
         .fold(None, |acc: Option<(DVec3, DVec3)>, &p| {
             Some(acc.map_or((p, p), |(lo, hi)| (lo.min(p), hi.max(p))))
         });
-    let corner_vertex: Vec<u32> = mesh.corners.iter().map(|c| c.position).collect();
     let triangle_vertices = triangles
         .iter()
         .map(|t| t.corners.map(|c| corner_vertex[c as usize]))
@@ -517,19 +518,53 @@ fn compute_corner_normals(
     normal_from_model: &DMat3,
     crease_deg: f32,
 ) -> Vec<Vec3> {
-    // Faces at each model-space position (welded by value).
-    let mut faces_at: HashMap<[u32; 3], Vec<u32>> = HashMap::default();
+    // Faces at each model-space position (welded by value), as one list
+    // per welded position in face order, each face once (`start[w]..
+    // start[w + 1]` of `at`): a weld id per vertex, then a count and a fill
+    // pass over the corners.
+    let mut ids: HashMap<[u32; 3], u32> =
+        HashMap::with_capacity_and_hasher(mesh.positions.len(), Default::default());
+    let weld: Vec<u32> = mesh
+        .positions
+        .iter()
+        .map(|&p| {
+            let n = u32::try_from(ids.len()).unwrap_or(u32::MAX);
+            *ids.entry(weld_key(p)).or_insert(n)
+        })
+        .collect();
+    let welded = ids.len();
+    drop(ids);
+    let weld_of = |c: &crate::mesh::Corner| weld.get(c.position as usize).map(|&w| w as usize);
+    let mut start = vec![0usize; welded + 1];
+    let mut last = vec![u32::MAX; welded];
     for (f, poly) in mesh.polygons.iter().enumerate() {
-        for c in mesh.corners_of(poly) {
-            let list = faces_at
-                .entry(weld_key(mesh.positions[c.position as usize]))
-                .or_default();
-            let f = u32::try_from(f).unwrap_or(u32::MAX);
-            if list.last() != Some(&f) && !list.contains(&f) {
-                list.push(f);
+        let f = u32::try_from(f).unwrap_or(u32::MAX);
+        for w in mesh.corners_of(poly).iter().filter_map(weld_of) {
+            if last[w] != f {
+                last[w] = f;
+                start[w + 1] += 1;
             }
         }
     }
+    for w in 0..welded {
+        start[w + 1] += start[w];
+    }
+    let mut at = vec![0u32; start[welded]];
+    let mut fill = start.clone();
+    last.fill(u32::MAX);
+    for (f, poly) in mesh.polygons.iter().enumerate() {
+        let f = u32::try_from(f).unwrap_or(u32::MAX);
+        for w in mesh.corners_of(poly).iter().filter_map(weld_of) {
+            if last[w] != f {
+                last[w] = f;
+                at[fill[w]] = f;
+                fill[w] += 1;
+            }
+        }
+    }
+    drop((last, fill));
+    // Every face's unit normal, once.
+    let units: Vec<DVec3> = normals64.iter().map(|n| n.normalize_or_zero()).collect();
     let crease = f64::from(crease_deg).to_radians();
     let cos_crease = crease.cos();
     // "Within the crease angle", inclusive, measured robustly by atan2; the
@@ -548,19 +583,17 @@ fn compute_corner_normals(
     let mut out = vec![Vec3::ZERO; mesh.corners.len()];
     for (f, poly) in mesh.polygons.iter().enumerate() {
         let face = &faces[f];
-        let own = normals64[f].normalize_or_zero();
+        let own = units[f];
         for (k, c) in mesh.corners_of(poly).iter().enumerate() {
             let n = match c.normal {
                 Some(i) => *normal_from_model * mesh.normals[i as usize].as_dvec3(),
                 None => {
                     let mut sum = DVec3::ZERO;
-                    if let Some(list) = faces_at.get(&weld_key(mesh.positions[c.position as usize]))
-                    {
-                        for &g in list {
-                            let other = normals64[g as usize];
-                            let u = other.normalize_or_zero();
+                    if let Some(w) = weld_of(c) {
+                        for &g in &at[start[w]..start[w + 1]] {
+                            let u = units[g as usize];
                             if g as usize == f || (u != DVec3::ZERO && within(own, u)) {
-                                sum += other;
+                                sum += normals64[g as usize];
                             }
                         }
                     }
@@ -590,14 +623,35 @@ fn compute_corner_normals(
 ///   rounding: a total over all components would accept an inside-out
 ///   shell beside a larger outward one, and a flat "solid" has its front
 ///   and back faces at the same depth, where a back face can win a tie.
-fn is_closed_outward(corner_positions: &[Vec3], triangles: &[WorldTriangle]) -> bool {
-    let mut ids: HashMap<[u32; 3], u32> = HashMap::default();
+///
+/// `positions` are the world positions by vertex index and `corners` each
+/// corner's vertex index (so `corner_positions[c] == positions[corners[c]]`):
+/// positions are welded once a vertex, not once a corner.
+fn is_closed_outward(
+    positions: &[Vec3],
+    corners: &[u32],
+    corner_positions: &[Vec3],
+    triangles: &[WorldTriangle],
+) -> bool {
+    let mut ids: HashMap<[u32; 3], u32> =
+        HashMap::with_capacity_and_hasher(positions.len(), Default::default());
     let mut id_of = |p: Vec3| {
         let n = u32::try_from(ids.len()).unwrap_or(u32::MAX);
         *ids.entry(weld_key(p)).or_insert(n)
     };
-    let corner_ids: Vec<u32> = corner_positions.iter().map(|&p| id_of(p)).collect();
-    let mut parent: Vec<u32> = (0..u32::try_from(ids.len()).unwrap_or(u32::MAX)).collect();
+    let vertex_ids: Vec<u32> = positions.iter().map(|&p| id_of(p)).collect();
+    let corner_ids: Vec<u32> = corners
+        .iter()
+        .map(|&v| vertex_ids.get(v as usize).copied().unwrap_or(u32::MAX))
+        .collect();
+    if corner_ids.contains(&u32::MAX) {
+        return false;
+    }
+    let n_ids = u32::try_from(ids.len()).unwrap_or(u32::MAX);
+    drop(ids);
+    // Connected components: union by size with path halving.
+    let mut parent: Vec<u32> = (0..n_ids).collect();
+    let mut size: Vec<u32> = vec![1; parent.len()];
     fn root(parent: &mut [u32], mut x: u32) -> u32 {
         while parent[x as usize] != x {
             let up = parent[parent[x as usize] as usize];
@@ -606,7 +660,8 @@ fn is_closed_outward(corner_positions: &[Vec3], triangles: &[WorldTriangle]) -> 
         }
         x
     }
-    let mut edges: HashMap<(u32, u32), u32> = HashMap::default();
+    // Directed edges as `from << 32 | to`.
+    let mut edges: Vec<u64> = Vec::with_capacity(3 * triangles.len());
     let mut drawn: Vec<[u32; 3]> = Vec::with_capacity(triangles.len());
     for t in triangles {
         let [a, b, c] = t.corners.map(|i| corner_ids[i as usize]);
@@ -614,41 +669,69 @@ fn is_closed_outward(corner_positions: &[Vec3], triangles: &[WorldTriangle]) -> 
             continue;
         }
         for (u, v) in [(a, b), (b, c), (c, a)] {
-            *edges.entry((u, v)).or_insert(0) += 1;
+            edges.push((u64::from(u) << 32) | u64::from(v));
             let (ru, rv) = (root(&mut parent, u), root(&mut parent, v));
-            parent[ru as usize] = rv;
+            if ru != rv {
+                let (small, big) = if size[ru as usize] < size[rv as usize] {
+                    (ru, rv)
+                } else {
+                    (rv, ru)
+                };
+                parent[small as usize] = big;
+                size[big as usize] += size[small as usize];
+            }
         }
         drawn.push(t.corners);
     }
-    let closed = edges
-        .iter()
-        .all(|(&(a, b), &count)| count == 1 && edges.get(&(b, a)) == Some(&1));
-    if !closed || edges.is_empty() {
+    if drawn.is_empty() {
         return false;
     }
+    // Every directed edge used exactly once, and its reverse exactly once:
+    // the edges are distinct and, as a set, equal to their reverses.
+    edges.sort_unstable();
+    let once = edges.windows(2).all(|w| w[0] != w[1]);
+    if !once {
+        return false;
+    }
+    let mut reverses: Vec<u64> = edges.iter().map(|e| e.rotate_left(32)).collect();
+    reverses.sort_unstable();
+    if reverses != edges {
+        return false;
+    }
+    drop((edges, reverses));
+    // Each drawn triangle's component, numbered densely in order of first
+    // appearance.
+    let mut dense = vec![u32::MAX; parent.len()];
+    let mut n_comps = 0usize;
+    let comp: Vec<usize> = drawn
+        .iter()
+        .map(|t| {
+            let r = root(&mut parent, corner_ids[t[0] as usize]) as usize;
+            if dense[r] == u32::MAX {
+                dense[r] = u32::try_from(n_comps).unwrap_or(u32::MAX);
+                n_comps += 1;
+            }
+            dense[r] as usize
+        })
+        .collect();
     // Per component: bounds, then the signed volume about the bounds' low
     // corner (which keeps it precise far from the origin).
-    let mut bounds: HashMap<u32, (DVec3, DVec3)> = HashMap::default();
-    let component = |parent: &mut [u32], t: &[u32; 3]| root(parent, corner_ids[t[0] as usize]);
-    for t in &drawn {
-        let r = component(&mut parent, t);
-        let b = bounds
-            .entry(r)
-            .or_insert((DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)));
+    let mut bounds = vec![(DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)); n_comps];
+    for (t, &k) in drawn.iter().zip(&comp) {
+        let b = &mut bounds[k];
         for &i in t {
             let p = corner_positions[i as usize].as_dvec3();
             *b = (b.0.min(p), b.1.max(p));
         }
     }
-    let mut volume: HashMap<u32, f64> = HashMap::default();
-    for t in &drawn {
-        let r = component(&mut parent, t);
-        let o = bounds.get(&r).map_or(DVec3::ZERO, |b| b.0);
+    let mut volume = vec![0.0f64; n_comps];
+    for (t, &k) in drawn.iter().zip(&comp) {
+        let o = bounds[k].0;
         let [a, b, c] = t.map(|i| corner_positions[i as usize].as_dvec3() - o);
-        *volume.entry(r).or_insert(0.0) += a.dot(b.cross(c));
+        volume[k] += a.dot(b.cross(c));
     }
-    let outward = volume.iter().all(|(r, &v)| {
-        let extent = bounds.get(r).map_or(0.0, |b| (b.1 - b.0).max_element());
+    let outward = volume.iter().zip(&bounds).all(|(&v, b)| {
+        let extent = (b.1 - b.0).max_element();
         v.is_finite() && v > 1e-9 * extent * extent * extent
     });
     if !outward {
@@ -661,22 +744,16 @@ fn is_closed_outward(corner_positions: &[Vec3], triangles: &[WorldTriangle]) -> 
     // triangle faces strictly away from it, so the radial projection from
     // it covers the sphere once and the surface cannot cross itself), and
     // the components' bounds are pairwise disjoint.
-    let mut star: HashMap<u32, bool> = HashMap::default();
-    for t in &drawn {
-        let r = component(&mut parent, t);
-        let Some(&(lo, hi)) = bounds.get(&r) else {
-            return false;
-        };
+    for (t, &k) in drawn.iter().zip(&comp) {
+        let (lo, hi) = bounds[k];
         let centre = (hi - lo) * 0.5;
         let [a, b, c] = t.map(|i| corner_positions[i as usize].as_dvec3() - lo);
         let faces_away = (b - a).cross(c - a).dot(a - centre) > 0.0;
-        let ok = star.entry(r).or_insert(true);
-        *ok &= faces_away;
+        if !faces_away {
+            return false;
+        }
     }
-    if !star.values().all(|&ok| ok) {
-        return false;
-    }
-    let boxes: Vec<(DVec3, DVec3)> = bounds.values().copied().collect();
+    let boxes = bounds;
     if boxes.len() > 256 {
         return false;
     }
@@ -990,6 +1067,330 @@ pub(crate) mod tests {
         // Without vertex normals there are none.
         let flat = prepare_with(&DMat4::IDENTITY, 30.0, &mesh, false);
         assert!(flat.corner_slot.is_empty() && flat.light_keys.is_empty());
+    }
+
+    // The plain twins of `compute_corner_normals` and `is_closed_outward`
+    // (their first forms: a map of face lists per position, maps per
+    // component), which the counting-pass and sorted-edge forms must match.
+
+    /// The plain twin of [`compute_corner_normals`].
+    fn compute_corner_normals_plain(
+        mesh: &Mesh,
+        faces: &[WorldFace],
+        normals64: &[DVec3],
+        normal_from_model: &DMat3,
+        crease_deg: f32,
+    ) -> Vec<Vec3> {
+        // Faces at each model-space position (welded by value).
+        let mut faces_at: HashMap<[u32; 3], Vec<u32>> = HashMap::default();
+        for (f, poly) in mesh.polygons.iter().enumerate() {
+            for c in mesh.corners_of(poly) {
+                let list = faces_at
+                    .entry(weld_key(mesh.positions[c.position as usize]))
+                    .or_default();
+                let f = u32::try_from(f).unwrap_or(u32::MAX);
+                if list.last() != Some(&f) && !list.contains(&f) {
+                    list.push(f);
+                }
+            }
+        }
+        let crease = f64::from(crease_deg).to_radians();
+        let cos_crease = crease.cos();
+        // "Within the crease angle", inclusive, measured robustly by atan2; the
+        // dot product decides the cases far from the boundary (the unit
+        // normals are within 1e-7 of length 1, so 1e-6 of margin is safe).
+        let within = |a: DVec3, b: DVec3| {
+            let dot = a.dot(b);
+            if dot > cos_crease + 1e-6 {
+                true
+            } else if dot < cos_crease - 1e-6 {
+                false
+            } else {
+                a.cross(b).length().atan2(dot) <= crease + 1e-9
+            }
+        };
+        let mut out = vec![Vec3::ZERO; mesh.corners.len()];
+        for (f, poly) in mesh.polygons.iter().enumerate() {
+            let face = &faces[f];
+            let own = normals64[f].normalize_or_zero();
+            for (k, c) in mesh.corners_of(poly).iter().enumerate() {
+                let n = match c.normal {
+                    Some(i) => *normal_from_model * mesh.normals[i as usize].as_dvec3(),
+                    None => {
+                        let mut sum = DVec3::ZERO;
+                        if let Some(list) =
+                            faces_at.get(&weld_key(mesh.positions[c.position as usize]))
+                        {
+                            for &g in list {
+                                let other = normals64[g as usize];
+                                let u = other.normalize_or_zero();
+                                if g as usize == f || (u != DVec3::ZERO && within(own, u)) {
+                                    sum += other;
+                                }
+                            }
+                        }
+                        sum
+                    }
+                };
+                let unit = n.normalize_or_zero();
+                out[poly.first as usize + k] = if unit == DVec3::ZERO || !unit.is_finite() {
+                    face.unit_normal
+                } else {
+                    #[allow(clippy::cast_possible_truncation)]
+                    unit.as_vec3()
+                };
+            }
+        }
+        out
+    }
+
+    /// The plain twin of [`is_closed_outward`].
+    fn is_closed_outward_plain(corner_positions: &[Vec3], triangles: &[WorldTriangle]) -> bool {
+        let mut ids: HashMap<[u32; 3], u32> = HashMap::default();
+        let mut id_of = |p: Vec3| {
+            let n = u32::try_from(ids.len()).unwrap_or(u32::MAX);
+            *ids.entry(weld_key(p)).or_insert(n)
+        };
+        let corner_ids: Vec<u32> = corner_positions.iter().map(|&p| id_of(p)).collect();
+        let mut parent: Vec<u32> = (0..u32::try_from(ids.len()).unwrap_or(u32::MAX)).collect();
+        fn root(parent: &mut [u32], mut x: u32) -> u32 {
+            while parent[x as usize] != x {
+                let up = parent[parent[x as usize] as usize];
+                parent[x as usize] = up;
+                x = up;
+            }
+            x
+        }
+        let mut edges: HashMap<(u32, u32), u32> = HashMap::default();
+        let mut drawn: Vec<[u32; 3]> = Vec::with_capacity(triangles.len());
+        for t in triangles {
+            let [a, b, c] = t.corners.map(|i| corner_ids[i as usize]);
+            if a == b || b == c || c == a {
+                continue;
+            }
+            for (u, v) in [(a, b), (b, c), (c, a)] {
+                *edges.entry((u, v)).or_insert(0) += 1;
+                let (ru, rv) = (root(&mut parent, u), root(&mut parent, v));
+                parent[ru as usize] = rv;
+            }
+            drawn.push(t.corners);
+        }
+        let closed = edges
+            .iter()
+            .all(|(&(a, b), &count)| count == 1 && edges.get(&(b, a)) == Some(&1));
+        if !closed || edges.is_empty() {
+            return false;
+        }
+        // Per component: bounds, then the signed volume about the bounds' low
+        // corner (which keeps it precise far from the origin).
+        let mut bounds: HashMap<u32, (DVec3, DVec3)> = HashMap::default();
+        let component = |parent: &mut [u32], t: &[u32; 3]| root(parent, corner_ids[t[0] as usize]);
+        for t in &drawn {
+            let r = component(&mut parent, t);
+            let b = bounds
+                .entry(r)
+                .or_insert((DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)));
+            for &i in t {
+                let p = corner_positions[i as usize].as_dvec3();
+                *b = (b.0.min(p), b.1.max(p));
+            }
+        }
+        let mut volume: HashMap<u32, f64> = HashMap::default();
+        for t in &drawn {
+            let r = component(&mut parent, t);
+            let o = bounds.get(&r).map_or(DVec3::ZERO, |b| b.0);
+            let [a, b, c] = t.map(|i| corner_positions[i as usize].as_dvec3() - o);
+            *volume.entry(r).or_insert(0.0) += a.dot(b.cross(c));
+        }
+        let outward = volume.iter().all(|(r, &v)| {
+            let extent = bounds.get(r).map_or(0.0, |b| (b.1 - b.0).max_element());
+            v.is_finite() && v > 1e-9 * extent * extent * extent
+        });
+        if !outward {
+            return false;
+        }
+        // Closed and outward is not enough: a surface that passes through
+        // itself (a vertex pushed through the far side) shows back faces from
+        // outside. What is checked instead is sufficient and cheap: each
+        // component is star-shaped about the centre of its bounds (every
+        // triangle faces strictly away from it, so the radial projection from
+        // it covers the sphere once and the surface cannot cross itself), and
+        // the components' bounds are pairwise disjoint.
+        let mut star: HashMap<u32, bool> = HashMap::default();
+        for t in &drawn {
+            let r = component(&mut parent, t);
+            let Some(&(lo, hi)) = bounds.get(&r) else {
+                return false;
+            };
+            let centre = (hi - lo) * 0.5;
+            let [a, b, c] = t.map(|i| corner_positions[i as usize].as_dvec3() - lo);
+            let faces_away = (b - a).cross(c - a).dot(a - centre) > 0.0;
+            let ok = star.entry(r).or_insert(true);
+            *ok &= faces_away;
+        }
+        if !star.values().all(|&ok| ok) {
+            return false;
+        }
+        let boxes: Vec<(DVec3, DVec3)> = bounds.values().copied().collect();
+        if boxes.len() > 256 {
+            return false;
+        }
+        boxes.iter().enumerate().all(|(i, a)| {
+            boxes[i + 1..].iter().all(|b| {
+                a.1.x < b.0.x
+                    || b.1.x < a.0.x
+                    || a.1.y < b.0.y
+                    || b.1.y < a.0.y
+                    || a.1.z < b.0.z
+                    || b.1.z < a.0.z
+            })
+        })
+    }
+
+    /// The placement's vertex normals and closed-outward fact equal their
+    /// plain twins' bit for bit: every generated model, the shared models
+    /// when `../shared/models` is there, each under identity and a
+    /// mirroring, sheared placement at crease angles 0, 30 and 180; and
+    /// random polygon soups on a small grid of positions (welded
+    /// duplicates, repeated corners in a face, given normals).
+    #[test]
+    fn vertex_normals_and_closedness_equal_their_plain_twins() {
+        let mut meshes: Vec<(String, Mesh)> = crate::gen::all_models()
+            .into_iter()
+            .map(|m| (m.file_name.to_string(), parse_obj(&m.obj)))
+            .collect();
+        let shared = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/models");
+        for name in [
+            "stanford-bunny.obj",
+            "spot.obj",
+            "suzanne.obj",
+            "cow.obj",
+            "fandisk.obj",
+        ] {
+            if let Ok(text) = std::fs::read_to_string(shared.join(name)) {
+                meshes.push((name.to_string(), parse_obj(&text)));
+            }
+        }
+        // Two cubes side by side (closed, two components, disjoint
+        // bounds), then overlapping (bounds not disjoint), one of them
+        // mirrored (one component inside out).
+        let cube = crate::gen::all_models()
+            .into_iter()
+            .find(|m| m.file_name == "cube.obj")
+            .map(|m| m.obj)
+            .unwrap_or_default();
+        let nv = cube.lines().filter(|l| l.starts_with("v ")).count();
+        for (label, dx, flip) in [
+            ("two cubes", 3.0, 1.0),
+            ("overlapping cubes", 0.5, 1.0),
+            ("one cube inside out", 3.0, -1.0),
+        ] {
+            let mut text = cube.clone();
+            for l in cube.lines() {
+                let w: Vec<&str> = l.split_whitespace().collect();
+                match w.first() {
+                    Some(&"v") => {
+                        let x: f64 = w[1].parse().unwrap();
+                        text += &format!("v {} {} {}\n", flip * x + dx, w[2], w[3]);
+                    }
+                    Some(&"f") => {
+                        let ids: Vec<String> = w[1..]
+                            .iter()
+                            .map(|c| {
+                                (c.split('/').next().unwrap().parse::<usize>().unwrap() + nv)
+                                    .to_string()
+                            })
+                            .collect();
+                        text += &format!("f {}\n", ids.join(" "));
+                    }
+                    _ => {}
+                }
+            }
+            meshes.push((label.to_string(), parse_obj(&text)));
+        }
+        let mut seed = 4242u64;
+        let mut rnd = |n: u64| {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 33) % n
+        };
+        for soup in 0..40 {
+            let mut text = String::new();
+            for _ in 0..30 {
+                let c = [0; 3].map(|_| rnd(3) as f64 * 0.5 - 0.5);
+                text += &format!("v {} {} {}\n", c[0], c[1], c[2]);
+            }
+            text += "vn 0 0 1\nvn 1 0 0\n";
+            for _ in 0..25 {
+                let k = 3 + rnd(3);
+                let corners: Vec<String> = (0..k)
+                    .map(|_| {
+                        let v = 1 + rnd(30);
+                        if rnd(7) == 0 {
+                            format!("{v}//{}", 1 + rnd(2))
+                        } else {
+                            v.to_string()
+                        }
+                    })
+                    .collect();
+                text += &format!("f {}\n", corners.join(" "));
+            }
+            meshes.push((format!("soup {soup}"), parse_obj(&text)));
+        }
+        let sheared = DMat4::from_cols_array(&[
+            -1.0, 0.0, 0.0, 0.0, 0.3, 1.0, 0.0, 0.0, 0.0, 0.2, 2.0, 0.0, 1.0, 2.0, 3.0, 1.0,
+        ]);
+        let mut closed = 0;
+        for (name, mesh) in &meshes {
+            for m in [DMat4::IDENTITY, sheared] {
+                for crease in [0.0f32, 30.0, 180.0] {
+                    let w = prepare_with(&m, crease, mesh, true);
+                    let normals64: Vec<DVec3> = mesh
+                        .polygons
+                        .iter()
+                        .map(|poly| {
+                            let pts: Vec<DVec3> = mesh
+                                .corners_of(poly)
+                                .iter()
+                                .map(|c| w.positions64[c.position as usize])
+                                .collect();
+                            face_normal(&pts)
+                        })
+                        .collect();
+                    let twin = compute_corner_normals_plain(
+                        mesh,
+                        &w.faces,
+                        &normals64,
+                        &transform::normal_from_model(&m),
+                        crease,
+                    );
+                    let bits = |v: &[Vec3]| {
+                        v.iter()
+                            .map(|n| n.to_array().map(f32::to_bits))
+                            .collect::<Vec<_>>()
+                    };
+                    assert_eq!(
+                        bits(&w.corner_normals),
+                        bits(&twin),
+                        "{name} crease {crease}"
+                    );
+                    let plain = is_closed_outward_plain(&w.corner_positions, &w.triangles);
+                    assert_eq!(w.closed_outward, plain, "{name}");
+                    closed += usize::from(plain);
+                }
+            }
+        }
+        // Both answers were seen; two disjoint cubes are closed outward,
+        // overlapping or one inside out they are not.
+        assert!(closed > 0 && closed < 6 * meshes.len(), "{closed}");
+        let fact = |label: &str| {
+            let (_, mesh) = meshes.iter().find(|(n, _)| n == label).unwrap();
+            prepare_with(&DMat4::IDENTITY, 30.0, mesh, false).closed_outward
+        };
+        assert!(fact("two cubes"));
+        assert!(!fact("overlapping cubes"));
+        assert!(!fact("one cube inside out"));
     }
 
     #[test]
