@@ -221,6 +221,21 @@ pub fn light_terms(
 #[inline(always)]
 fn contribution(light: &EyeLight, p: DVec3, n: Vec3, v: Vec3, m: &Material, terms: Terms) -> Vec3 {
     let (l, _, f_att) = to_light(light, p);
+    side_contribution(light, l, f_att, n, v, m, terms)
+}
+
+/// [`contribution`] past [`to_light`] (whose `L` and `f_att` do not depend
+/// on the normal, so that both sides of a point can share them).
+#[inline(always)]
+fn side_contribution(
+    light: &EyeLight,
+    l: Vec3,
+    f_att: f32,
+    n: Vec3,
+    v: Vec3,
+    m: &Material,
+    terms: Terms,
+) -> Vec3 {
     let n_dot_l = n.dot(l);
     let scale = f_att * light.intensity;
     let diffuse = scale * m.kd * n_dot_l.max(0.0);
@@ -256,6 +271,33 @@ pub fn phong_from_eye(
         i += contribution(light, p, n, v, m, terms);
     }
     i
+}
+
+/// [`phong_from_eye`] with the normal `n` and with `-n` (front and back),
+/// the same bits as two calls: the view vector and each light's `L`,
+/// distance and attenuation (which do not depend on the normal) are made
+/// once for both.
+pub fn phong_from_eye_two_sided(
+    p: DVec3,
+    n: Vec3,
+    m: &Material,
+    ambient: Vec3,
+    lights: &[EyeLight],
+    terms: Terms,
+) -> (Vec3, Vec3) {
+    let v = if terms.specular {
+        view_vector(p)
+    } else {
+        Vec3::ZERO
+    };
+    let (mut front, mut back) = (ambient * m.ka, ambient * m.ka);
+    let nb = -n;
+    for light in lights {
+        let (l, _, f_att) = to_light(light, p);
+        front += side_contribution(light, l, f_att, n, v, m, terms);
+        back += side_contribution(light, l, f_att, nb, v, m, terms);
+    }
+    (front, back)
 }
 
 /// `(u, d)` of [`unit_and_length`] in each of four lanes (`x`, `y`, `z`
@@ -445,6 +487,66 @@ pub fn to_u8(i: f32) -> u8 {
 
 #[cfg(test)]
 mod tests {
+    /// Both sides lit at once are the two one-sided calls, bit for bit:
+    /// point and directional lights, with and without attenuation and the
+    /// specular term, normals of every direction (zero included), points
+    /// at a light.
+    #[test]
+    fn two_sided_lighting_equals_two_calls() {
+        use super::*;
+        let mut seed = 5u64;
+        let mut rnd = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 40) as f32 / (1u64 << 24) as f32 - 0.5
+        };
+        let eye = Vec3::new(0.5, 1.0, 4.0);
+        let lights = [
+            Light::default(),
+            Light {
+                kind: LightKind::Directional(Vec3::new(1.0, -2.0, 0.5)),
+                ..Light::default()
+            },
+            Light {
+                kind: LightKind::Point(Vec3::new(-1.0, 3.0, 1.0)),
+                attenuation: [0.5, 0.2, 0.05],
+                intensity: Vec3::new(0.7, 0.6, 0.2),
+            },
+        ];
+        for case in 0..3000 {
+            let lights = eye_lights(&lights[..1 + case % 3], eye.as_dvec3());
+            let terms = Terms {
+                specular: case % 5 != 0,
+            };
+            let m = Material {
+                ka: Vec3::new(0.1, 0.2, 0.3),
+                kd: Vec3::new(rnd() + 0.5, 0.4, 0.6),
+                ks: Vec3::splat(rnd() + 0.5),
+                shininess: [0.0, 1.0, 7.0, 64.0][case % 4],
+            };
+            let p = if case % 17 == 3 {
+                // At the default light, (4, 5, 6).
+                DVec3::new(4.0, 5.0, 6.0) - eye.as_dvec3()
+            } else {
+                DVec3::new(f64::from(rnd()), f64::from(rnd()), f64::from(rnd())) * 3.0
+            };
+            let n = if case % 13 == 1 {
+                Vec3::ZERO
+            } else {
+                Vec3::new(rnd(), rnd(), rnd()).normalize_or_zero()
+            };
+            let a = Vec3::new(0.05, 0.1, 0.02);
+            let (f, b) = phong_from_eye_two_sided(p, n, &m, a, &lights, terms);
+            let (wf, wb) = (
+                phong_from_eye(p, n, &m, a, &lights, terms),
+                phong_from_eye(p, -n, &m, a, &lights, terms),
+            );
+            let bits = |v: Vec3| v.to_array().map(f32::to_bits);
+            assert_eq!((bits(f), bits(b)), (bits(wf), bits(wb)), "case {case}");
+        }
+    }
+
     use super::*;
 
     const EPS: f32 = 1e-6;

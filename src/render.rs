@@ -15,7 +15,8 @@ use crate::clip::{clip_triangle, ClipOutcome, ClipVertex, ClipVolume, ATTRS, GUA
 use crate::error::{Result, Warning};
 use crate::frame::Frame;
 use crate::light::{
-    clamp01, clamped_u8_x4, phong_from_eye, phong_from_eye_x4, to_u8, EyeLight, Points4, Terms,
+    clamp01, clamped_u8_x4, phong_from_eye, phong_from_eye_two_sided, phong_from_eye_x4, to_u8,
+    EyeLight, Points4, Terms,
 };
 use crate::mesh::Mesh;
 use crate::prepare::{prepare, FaceId, WorldModel, WorldTriangle};
@@ -976,8 +977,16 @@ fn light_vertices(
                 for (o, k) in out.iter_mut().zip(keys) {
                     let p = model.positions64[k.vertex as usize] - ctx.eye;
                     let m = &model.materials[k.material as usize];
-                    let front = clamp01(ctx.phong_from_eye(p, k.normal, m));
-                    let back = clamp01(ctx.phong_from_eye(p, -k.normal, m));
+                    // Both sides share the view and light vectors.
+                    let (front, back) = phong_from_eye_two_sided(
+                        p,
+                        k.normal,
+                        m,
+                        ctx.scene.ambient,
+                        &ctx.lights,
+                        ctx.terms,
+                    );
+                    let (front, back) = (clamp01(front), clamp01(back));
                     *o = [front.x, front.y, front.z, back.x, back.y, back.z];
                 }
             });
