@@ -14,6 +14,8 @@
 //!        plane.rs    a*x + b*y + c planes, perspective-correct interpolation
 //!        span.rs     the hot loops (wide SIMD): small triangles as 4/8-lane blocks of
 //!                    32-bit edge functions, the rest by exact spans; then shading of winners
+//!        wide8.rs    the span and small-row depth loops on eight AVX2 lanes (run-time
+//!                    detected; the crate's one `unsafe`, tested against its safe twins)
 //!   -> light.rs      phong(): the SCENE.md equation
 //!   -> explain.rs    the equation term by term: one pixel's trace, term images
 //!   -> sphere.rs     analytic spheres: screen bounds, ray-sphere per sample
