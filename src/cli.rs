@@ -363,7 +363,19 @@ pub fn default_model() -> Result<Loaded, Error> {
 /// Loads a scene file or model, applies the command line's overrides,
 /// validates the result and prints the loader's warnings.
 fn load(input: &Path, overrides: &Overrides) -> Result<Loaded, Error> {
+    let start = Instant::now();
     let mut loaded = Loaded::from_path(input)?;
+    let took = start.elapsed();
+    if took.as_secs_f64() >= 1.0 {
+        // A big model takes a while to read, and as long again to place:
+        // say so, rather than sit silent.
+        let faces: usize = loaded.meshes.iter().map(|m| m.polygons.len()).sum();
+        eprintln!(
+            "scanline: read {} ({faces} faces) in {:.1} s; placing it",
+            input.display(),
+            took.as_secs_f64()
+        );
+    }
     overrides.apply(&mut loaded.scene);
     loaded.scene.validate()?;
     for w in &loaded.warnings {
