@@ -553,6 +553,12 @@ pub fn bench(loaded: &Loaded, frames: u32, threads: usize) -> BenchReport {
         crate::render::World::needs_vertex_normals(loaded.scene.shading),
     );
     let mut renderer = crate::render::Renderer::new(threads);
+    if threads != 0 && renderer.threads() != threads {
+        eprintln!(
+            "scanline: warning: could not start {threads} worker threads; timing on {}",
+            renderer.threads()
+        );
+    }
     let options = Options::default();
     // The frame's buffer is reused, as a viewer's would be.
     let mut frame = crate::frame::Frame::new(0, 0);
@@ -573,11 +579,9 @@ pub fn bench(loaded: &Loaded, frames: u32, threads: usize) -> BenchReport {
     BenchReport {
         name: s.source.display().to_string(),
         setting: (s.width, s.height, s.samples, s.shading),
-        threads: if threads == 0 {
-            rayon::current_num_threads()
-        } else {
-            threads
-        },
+        // What the frames ran on (a pool that could not be started falls
+        // back to the global one; the report says so by its count).
+        threads: renderer.threads(),
         times_ms,
         stats,
     }

@@ -429,6 +429,16 @@ impl Renderer {
         }
     }
 
+    /// The worker threads frames really run on: the renderer's own pool's,
+    /// or (for 0, or where that pool could not be started) rayon's global
+    /// pool's.
+    pub fn threads(&self) -> usize {
+        self.pool.as_ref().map_or_else(
+            rayon::current_num_threads,
+            rayon::ThreadPool::current_num_threads,
+        )
+    }
+
     /// Renders one frame (`options.threads` is ignored: the renderer's
     /// own pool is used).
     pub fn render(&mut self, scene: &Scene, world: &World, options: &Options) -> (Frame, Stats) {
@@ -2233,6 +2243,15 @@ pub fn surface_points(scene: &Scene, world: &World) -> Vec<Option<Vec3>> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A renderer reports the threads its frames run on: its own pool's
+    /// count, or the global pool's for 0.
+    #[test]
+    fn renderer_reports_its_threads() {
+        assert_eq!(Renderer::new(3).threads(), 3);
+        assert_eq!(Renderer::new(1).threads(), 1);
+        assert_eq!(Renderer::new(0).threads(), rayon::current_num_threads());
+    }
 
     /// A small deterministic generator of awkward doubles: ordinary values
     /// at many scales, exact halves of a snapping step, and the edge cases.
