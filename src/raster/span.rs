@@ -162,25 +162,55 @@ struct RowCount {
     written: u32,
 }
 
+/// What one row's depth loop needs besides its samples: the first column,
+/// the depth plane's value at the row (before the x term), its slope and
+/// anchor, the grid's `1 / samples` and what a winner takes. At column
+/// `c` a sample's depth is [`Plane::at_row`](super::plane::Plane::at_row)
+/// at its centre: `row_depth + plane_a * (px - plane_x0)` with
+/// `px = (c + 0.5) * inv_samples`.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct RowDepth {
+    pub c_lo: i32,
+    pub inv_samples: f32,
+    pub row_depth: f32,
+    pub plane_a: f32,
+    pub plane_x0: f32,
+    pub payload: u32,
+}
+
+impl RowDepth {
+    /// The same row from `done` samples further on.
+    #[inline(always)]
+    fn after(self, done: usize) -> RowDepth {
+        #[allow(clippy::cast_possible_truncation, clippy::cast_possible_wrap)]
+        RowDepth {
+            c_lo: self.c_lo.wrapping_add(done as i32),
+            ..self
+        }
+    }
+}
+
 /// The depth loop of one row of a small triangle: every sample of the
 /// bounds, inside where the three 32-bit edge functions are non-negative
 /// (`e` holds `E - bias` at the first sample and steps by `step`), then
 /// the strict nearer-than test; a winner takes `payload`. Branch-free so
 /// that it vectorises.
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
 fn row_small(
     depth: &mut [f32],
     ids: &mut [u32],
     mut e: [i32; 3],
     step: [i32; 3],
-    c_lo: i32,
-    inv_samples: f32,
-    row_depth: f32,
-    plane_a: f32,
-    plane_x0: f32,
-    payload: u32,
+    row: RowDepth,
 ) -> RowCount {
+    let RowDepth {
+        c_lo,
+        inv_samples,
+        row_depth,
+        plane_a,
+        plane_x0,
+        payload,
+    } = row;
     let mut n = RowCount::default();
     for (k, (d, i)) in depth.iter_mut().zip(ids.iter_mut()).enumerate() {
         #[allow(clippy::cast_possible_truncation, clippy::cast_possible_wrap)]
@@ -207,49 +237,18 @@ fn row_small(
 /// edge values after `done` samples are `e + done * step`, wrapping, as
 /// `done` wrapping steps make them).
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
 fn row_small_any(
     wide8: bool,
     depth: &mut [f32],
     ids: &mut [u32],
     e: [i32; 3],
     step: [i32; 3],
-    c_lo: i32,
-    inv_samples: f32,
-    row_depth: f32,
-    plane_a: f32,
-    plane_x0: f32,
-    payload: u32,
+    row: RowDepth,
 ) -> RowCount {
-    let wide = if wide8 && depth.len() >= 8 {
-        super::wide8::row_small(
-            depth,
-            ids,
-            e,
-            step,
-            c_lo,
-            inv_samples,
-            row_depth,
-            plane_a,
-            plane_x0,
-            payload,
-        )
+    let (done, tested, written) = if wide8 {
+        super::wide8::row_small(depth, ids, e, step, row).unwrap_or((0, 0, 0))
     } else {
-        None
-    };
-    let Some((done, tested, written)) = wide else {
-        return row_small(
-            depth,
-            ids,
-            e,
-            step,
-            c_lo,
-            inv_samples,
-            row_depth,
-            plane_a,
-            plane_x0,
-            payload,
-        );
+        (0, 0, 0)
     };
     #[allow(clippy::cast_possible_truncation, clippy::cast_possible_wrap)]
     let d = done as i32;
@@ -258,12 +257,7 @@ fn row_small_any(
         &mut ids[done..],
         [0, 1, 2].map(|i| e[i].wrapping_add(step[i].wrapping_mul(d))),
         step,
-        c_lo.wrapping_add(d),
-        inv_samples,
-        row_depth,
-        plane_a,
-        plane_x0,
-        payload,
+        row.after(done),
     );
     RowCount {
         tested: tested + rest.tested,
@@ -392,56 +386,13 @@ impl<const G: usize> Block<G> {
 /// [`wide8::row_span`](super::wide8::row_span) where `wide8` is asked for
 /// and the CPU has it (the same bits: the same operations per lane).
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
-fn row_span_any(
-    wide8: bool,
-    depth: &mut [f32],
-    ids: &mut [u32],
-    c_lo: i32,
-    inv_samples: f32,
-    row_depth: f32,
-    plane_a: f32,
-    plane_x0: f32,
-    payload: u32,
-) -> RowCount {
+fn row_span_any(wide8: bool, depth: &mut [f32], ids: &mut [u32], row: RowDepth) -> RowCount {
     let (done, won) = if wide8 {
-        super::wide8::row_span(
-            depth,
-            ids,
-            c_lo,
-            inv_samples,
-            row_depth,
-            plane_a,
-            plane_x0,
-            payload,
-        )
-        .unwrap_or((0, 0))
+        super::wide8::row_span(depth, ids, row).unwrap_or((0, 0))
     } else {
         (0, 0)
     };
-    if done == 0 {
-        return row_span(
-            depth,
-            ids,
-            c_lo,
-            inv_samples,
-            row_depth,
-            plane_a,
-            plane_x0,
-            payload,
-        );
-    }
-    #[allow(clippy::cast_possible_truncation, clippy::cast_possible_wrap)]
-    let rest = row_span(
-        &mut depth[done..],
-        &mut ids[done..],
-        c_lo.wrapping_add(done as i32),
-        inv_samples,
-        row_depth,
-        plane_a,
-        plane_x0,
-        payload,
-    );
+    let rest = row_span(&mut depth[done..], &mut ids[done..], row.after(done));
     #[allow(clippy::cast_possible_truncation)]
     RowCount {
         tested: depth.len() as u32,
@@ -454,17 +405,15 @@ fn row_span_any(
 /// the same expression as [`Plane::at_row`](super::plane::Plane::at_row)
 /// at the sample centre, so the bits match the scalar twin's.
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
-fn row_span(
-    depth: &mut [f32],
-    ids: &mut [u32],
-    c_lo: i32,
-    inv_samples: f32,
-    row_depth: f32,
-    plane_a: f32,
-    plane_x0: f32,
-    payload: u32,
-) -> RowCount {
+fn row_span(depth: &mut [f32], ids: &mut [u32], row: RowDepth) -> RowCount {
+    let RowDepth {
+        c_lo,
+        inv_samples,
+        row_depth,
+        plane_a,
+        plane_x0,
+        payload,
+    } = row;
     let mut wins = i32x4::ZERO;
     let (rd, a, x0, inv, half) = (
         f32x4::splat(row_depth),
@@ -697,6 +646,14 @@ impl Band {
             let row_depth = plane.row(py);
             let base = usize::try_from(r - self.row0).unwrap_or(0) * cols;
             let p = payload.unwrap_or(PENDING);
+            let row = |c_lo: i32| RowDepth {
+                c_lo,
+                inv_samples: inv_s,
+                row_depth,
+                plane_a: plane.a,
+                plane_x0: plane.x0,
+                payload: p,
+            };
             let (lo, n) = match &mut small {
                 Some(e) => {
                     let (lo, hi) = (setup.cols.0, setup.cols.1);
@@ -708,12 +665,7 @@ impl Band {
                         &mut self.id[o..o + len],
                         e.start,
                         e.col,
-                        lo,
-                        inv_s,
-                        row_depth,
-                        plane.a,
-                        plane.x0,
-                        p,
+                        row(lo),
                     );
                     e.next_row();
                     (o..o + len, n)
@@ -729,12 +681,7 @@ impl Band {
                         self.wide8,
                         &mut self.depth[o..o + len],
                         &mut self.id[o..o + len],
-                        lo as i32,
-                        inv_s,
-                        row_depth,
-                        plane.a,
-                        plane.x0,
-                        p,
+                        row(lo as i32),
                     );
                     (o..o + len, n)
                 }
@@ -1092,8 +1039,16 @@ mod tests {
             let ids: Vec<u32> = (0..len).map(|_| rnd()).collect();
             let (mut d4, mut i4) = (depth.clone(), ids.clone());
             let (mut d8, mut i8) = (depth.clone(), ids.clone());
-            let n4 = row_span(&mut d4, &mut i4, c_lo, inv_s, rd, a, x0, 77);
-            let n8 = row_span_any(true, &mut d8, &mut i8, c_lo, inv_s, rd, a, x0, 77);
+            let row = RowDepth {
+                c_lo,
+                inv_samples: inv_s,
+                row_depth: rd,
+                plane_a: a,
+                plane_x0: x0,
+                payload: 77,
+            };
+            let n4 = row_span(&mut d4, &mut i4, row);
+            let n8 = row_span_any(true, &mut d8, &mut i8, row);
             let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
             assert_eq!(bits(&d4), bits(&d8), "case {case}");
             assert_eq!(i4, i8, "case {case}");
@@ -1151,8 +1106,16 @@ mod tests {
             let ids: Vec<u32> = (0..len).map(|_| rnd()).collect();
             let (mut d1, mut i1) = (depth.clone(), ids.clone());
             let (mut d8, mut i8) = (depth.clone(), ids.clone());
-            let n1 = row_small(&mut d1, &mut i1, e, step, c_lo, inv_s, rd, a, x0, 5);
-            let n8 = row_small_any(true, &mut d8, &mut i8, e, step, c_lo, inv_s, rd, a, x0, 5);
+            let row = RowDepth {
+                c_lo,
+                inv_samples: inv_s,
+                row_depth: rd,
+                plane_a: a,
+                plane_x0: x0,
+                payload: 5,
+            };
+            let n1 = row_small(&mut d1, &mut i1, e, step, row);
+            let n8 = row_small_any(true, &mut d8, &mut i8, e, step, row);
             let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
             assert_eq!(bits(&d1), bits(&d8), "case {case}");
             assert_eq!(i1, i8, "case {case}");

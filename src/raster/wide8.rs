@@ -9,6 +9,8 @@
 //! of the function compiled for AVX2, made after the CPU was seen to have
 //! it. BENCHMARKS.md ("Run 5") has what it saves.
 
+use super::span::RowDepth;
+
 /// Whether this CPU runs the eight-lane loop (AVX2), asked once and
 /// cached by the standard library.
 #[inline]
@@ -30,48 +32,17 @@ pub fn available() -> bool {
 /// sample takes it and `payload`. Returns the samples done and the wins
 /// among them, or `None` (nothing done) where the CPU lacks AVX2.
 #[inline]
-#[allow(clippy::too_many_arguments)]
-pub fn row_span(
-    depth: &mut [f32],
-    ids: &mut [u32],
-    c_lo: i32,
-    inv_samples: f32,
-    row_depth: f32,
-    plane_a: f32,
-    plane_x0: f32,
-    payload: u32,
-) -> Option<(usize, u32)> {
+pub(super) fn row_span(depth: &mut [f32], ids: &mut [u32], row: RowDepth) -> Option<(usize, u32)> {
     #[cfg(target_arch = "x86_64")]
     {
         if available() {
             // SAFETY: `row_span_avx2` needs only AVX2, which this CPU has
-            // (checked just above); it reads and writes through safe
-            // slices only.
+            // (checked just above).
             #[allow(unsafe_code)]
-            return Some(unsafe {
-                row_span_avx2(
-                    depth,
-                    ids,
-                    c_lo,
-                    inv_samples,
-                    row_depth,
-                    plane_a,
-                    plane_x0,
-                    payload,
-                )
-            });
+            return Some(unsafe { row_span_avx2(depth, ids, row) });
         }
     }
-    let _ = (
-        depth,
-        ids,
-        c_lo,
-        inv_samples,
-        row_depth,
-        plane_a,
-        plane_x0,
-        payload,
-    );
+    let _ = (depth, ids, row);
     None
 }
 
@@ -81,25 +52,23 @@ pub fn row_span(
 /// `unsafe` only for the loads and stores of eight-element chunks.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-#[allow(clippy::too_many_arguments, unsafe_code)]
-fn row_span_avx2(
-    depth: &mut [f32],
-    ids: &mut [u32],
-    c_lo: i32,
-    inv_samples: f32,
-    row_depth: f32,
-    plane_a: f32,
-    plane_x0: f32,
-    payload: u32,
-) -> (usize, u32) {
+#[allow(unsafe_code)]
+fn row_span_avx2(depth: &mut [f32], ids: &mut [u32], row: RowDepth) -> (usize, u32) {
     use std::arch::x86_64::{
         _mm256_add_epi32, _mm256_add_ps, _mm256_blendv_epi8, _mm256_castps_si256, _mm256_cmp_ps,
-        _mm256_cvtepi32_ps, _mm256_extract_epi32, _mm256_loadu_ps, _mm256_loadu_si256,
-        _mm256_max_ps, _mm256_mul_ps, _mm256_set1_epi32, _mm256_set1_ps, _mm256_setr_epi32,
-        _mm256_setzero_si256, _mm256_storeu_ps, _mm256_storeu_si256, _mm256_sub_epi32,
-        _mm256_sub_ps, _CMP_GT_OQ,
+        _mm256_cvtepi32_ps, _mm256_loadu_ps, _mm256_loadu_si256, _mm256_max_ps, _mm256_mul_ps,
+        _mm256_set1_epi32, _mm256_set1_ps, _mm256_setr_epi32, _mm256_setzero_si256,
+        _mm256_storeu_ps, _mm256_storeu_si256, _mm256_sub_epi32, _mm256_sub_ps, _CMP_GT_OQ,
     };
     const LANES: usize = 8;
+    let RowDepth {
+        c_lo,
+        inv_samples,
+        row_depth,
+        plane_a,
+        plane_x0,
+        payload,
+    } = row;
     let n = depth.len().min(ids.len()) / LANES * LANES;
     let (half, inv, rd, a, x0) = (
         _mm256_set1_ps(0.5),
@@ -139,19 +108,7 @@ fn row_span_avx2(
         wins = _mm256_sub_epi32(wins, wini);
         col = _mm256_add_epi32(col, step);
     }
-    let lanes = [
-        _mm256_extract_epi32::<0>(wins),
-        _mm256_extract_epi32::<1>(wins),
-        _mm256_extract_epi32::<2>(wins),
-        _mm256_extract_epi32::<3>(wins),
-        _mm256_extract_epi32::<4>(wins),
-        _mm256_extract_epi32::<5>(wins),
-        _mm256_extract_epi32::<6>(wins),
-        _mm256_extract_epi32::<7>(wins),
-    ];
-    #[allow(clippy::cast_sign_loss)]
-    let won = lanes.iter().sum::<i32>() as u32;
-    (n, won)
+    (n, lane_sum(wins))
 }
 
 /// The depth loop of one row of a small triangle (`span::row_small`) over
@@ -161,18 +118,12 @@ fn row_span_avx2(
 /// samples and the wins among them, or `None` (nothing done) where the CPU
 /// lacks AVX2.
 #[inline]
-#[allow(clippy::too_many_arguments)]
-pub fn row_small(
+pub(super) fn row_small(
     depth: &mut [f32],
     ids: &mut [u32],
     e: [i32; 3],
     step: [i32; 3],
-    c_lo: i32,
-    inv_samples: f32,
-    row_depth: f32,
-    plane_a: f32,
-    plane_x0: f32,
-    payload: u32,
+    row: RowDepth,
 ) -> Option<(usize, u32, u32)> {
     #[cfg(target_arch = "x86_64")]
     {
@@ -180,34 +131,10 @@ pub fn row_small(
             // SAFETY: `row_small_avx2` needs only AVX2, which this CPU has
             // (checked just above).
             #[allow(unsafe_code)]
-            return Some(unsafe {
-                row_small_avx2(
-                    depth,
-                    ids,
-                    e,
-                    step,
-                    c_lo,
-                    inv_samples,
-                    row_depth,
-                    plane_a,
-                    plane_x0,
-                    payload,
-                )
-            });
+            return Some(unsafe { row_small_avx2(depth, ids, e, step, row) });
         }
     }
-    let _ = (
-        depth,
-        ids,
-        e,
-        step,
-        c_lo,
-        inv_samples,
-        row_depth,
-        plane_a,
-        plane_x0,
-        payload,
-    );
+    let _ = (depth, ids, e, step, row);
     None
 }
 
@@ -217,28 +144,31 @@ pub fn row_small(
 /// is false for every `d`, NaN included), so one `max` stores the depth.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-#[allow(clippy::too_many_arguments, unsafe_code)]
+#[allow(unsafe_code)]
 fn row_small_avx2(
     depth: &mut [f32],
     ids: &mut [u32],
     e: [i32; 3],
     step: [i32; 3],
-    c_lo: i32,
-    inv_samples: f32,
-    row_depth: f32,
-    plane_a: f32,
-    plane_x0: f32,
-    payload: u32,
+    row: RowDepth,
 ) -> (usize, u32, u32) {
     use std::arch::x86_64::{
         __m256i, _mm256_add_epi32, _mm256_add_ps, _mm256_blendv_epi8, _mm256_blendv_ps,
         _mm256_castps_si256, _mm256_castsi256_ps, _mm256_cmp_ps, _mm256_cmpgt_epi32,
-        _mm256_cvtepi32_ps, _mm256_extract_epi32, _mm256_loadu_ps, _mm256_loadu_si256,
-        _mm256_max_ps, _mm256_mul_ps, _mm256_mullo_epi32, _mm256_or_si256, _mm256_set1_epi32,
-        _mm256_set1_ps, _mm256_setr_epi32, _mm256_setzero_si256, _mm256_storeu_ps,
-        _mm256_storeu_si256, _mm256_sub_epi32, _mm256_sub_ps, _CMP_GT_OQ,
+        _mm256_cvtepi32_ps, _mm256_loadu_ps, _mm256_loadu_si256, _mm256_max_ps, _mm256_mul_ps,
+        _mm256_mullo_epi32, _mm256_or_si256, _mm256_set1_epi32, _mm256_set1_ps, _mm256_setr_epi32,
+        _mm256_setzero_si256, _mm256_storeu_ps, _mm256_storeu_si256, _mm256_sub_epi32,
+        _mm256_sub_ps, _CMP_GT_OQ,
     };
     const LANES: usize = 8;
+    let RowDepth {
+        c_lo,
+        inv_samples,
+        row_depth,
+        plane_a,
+        plane_x0,
+        payload,
+    } = row;
     let n = depth.len().min(ids.len()) / LANES * LANES;
     let (half, inv, rd, a, x0, far) = (
         _mm256_set1_ps(0.5),
@@ -291,20 +221,25 @@ fn row_small_avx2(
         }
         col = _mm256_add_epi32(col, col_step);
     }
-    let sum = |v: __m256i| {
-        let lanes = [
-            _mm256_extract_epi32::<0>(v),
-            _mm256_extract_epi32::<1>(v),
-            _mm256_extract_epi32::<2>(v),
-            _mm256_extract_epi32::<3>(v),
-            _mm256_extract_epi32::<4>(v),
-            _mm256_extract_epi32::<5>(v),
-            _mm256_extract_epi32::<6>(v),
-            _mm256_extract_epi32::<7>(v),
-        ];
-        #[allow(clippy::cast_sign_loss)]
-        let s = lanes.iter().sum::<i32>() as u32;
-        s
-    };
-    (n, sum(tested), sum(wins))
+    (n, lane_sum(tested), lane_sum(wins))
+}
+
+/// The sum of a vector's eight 32-bit lanes (counts, so non-negative).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn lane_sum(v: std::arch::x86_64::__m256i) -> u32 {
+    use std::arch::x86_64::_mm256_extract_epi32;
+    let lanes = [
+        _mm256_extract_epi32::<0>(v),
+        _mm256_extract_epi32::<1>(v),
+        _mm256_extract_epi32::<2>(v),
+        _mm256_extract_epi32::<3>(v),
+        _mm256_extract_epi32::<4>(v),
+        _mm256_extract_epi32::<5>(v),
+        _mm256_extract_epi32::<6>(v),
+        _mm256_extract_epi32::<7>(v),
+    ];
+    #[allow(clippy::cast_sign_loss)]
+    let sum = lanes.iter().sum::<i32>() as u32;
+    sum
 }
