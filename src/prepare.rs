@@ -197,8 +197,7 @@ pub fn prepare_with(
     };
 
     let corner_vertex: Vec<u32> = mesh.corners.iter().map(|c| c.position).collect();
-    let closed_outward =
-        is_closed_outward(&positions, &corner_vertex, &corner_positions, &triangles);
+    let closed_outward = is_closed_outward(&positions, &corner_vertex, &triangles);
     let bounds = positions64
         .iter()
         .fold(None, |acc: Option<(DVec3, DVec3)>, &p| {
@@ -625,14 +624,9 @@ fn compute_corner_normals(
 ///   and back faces at the same depth, where a back face can win a tie.
 ///
 /// `positions` are the world positions by vertex index and `corners` each
-/// corner's vertex index (so `corner_positions[c] == positions[corners[c]]`):
+/// corner's vertex index (corner `c` is at `positions[corners[c]]`):
 /// positions are welded once a vertex, not once a corner.
-fn is_closed_outward(
-    positions: &[Vec3],
-    corners: &[u32],
-    corner_positions: &[Vec3],
-    triangles: &[WorldTriangle],
-) -> bool {
+fn is_closed_outward(positions: &[Vec3], corners: &[u32], triangles: &[WorldTriangle]) -> bool {
     let mut ids: HashMap<[u32; 3], u32> =
         HashMap::with_capacity_and_hasher(positions.len(), Default::default());
     let mut id_of = |p: Vec3| {
@@ -647,6 +641,8 @@ fn is_closed_outward(
     if corner_ids.contains(&u32::MAX) {
         return false;
     }
+    // Every corner's vertex index is in range (checked just above).
+    let corner_point = |c: u32| positions[corners[c as usize] as usize].as_dvec3();
     let n_ids = u32::try_from(ids.len()).unwrap_or(u32::MAX);
     drop(ids);
     // Connected components: union by size with path halving.
@@ -720,14 +716,14 @@ fn is_closed_outward(
     for (t, &k) in drawn.iter().zip(&comp) {
         let b = &mut bounds[k];
         for &i in t {
-            let p = corner_positions[i as usize].as_dvec3();
+            let p = corner_point(i);
             *b = (b.0.min(p), b.1.max(p));
         }
     }
     let mut volume = vec![0.0f64; n_comps];
     for (t, &k) in drawn.iter().zip(&comp) {
         let o = bounds[k].0;
-        let [a, b, c] = t.map(|i| corner_positions[i as usize].as_dvec3() - o);
+        let [a, b, c] = t.map(|i| corner_point(i) - o);
         volume[k] += a.dot(b.cross(c));
     }
     let outward = volume.iter().zip(&bounds).all(|(&v, b)| {
@@ -747,7 +743,7 @@ fn is_closed_outward(
     for (t, &k) in drawn.iter().zip(&comp) {
         let (lo, hi) = bounds[k];
         let centre = (hi - lo) * 0.5;
-        let [a, b, c] = t.map(|i| corner_positions[i as usize].as_dvec3() - lo);
+        let [a, b, c] = t.map(|i| corner_point(i) - lo);
         let faces_away = (b - a).cross(c - a).dot(a - centre) > 0.0;
         if !faces_away {
             return false;
