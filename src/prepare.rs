@@ -534,34 +534,33 @@ fn compute_corner_normals(
     let welded = ids.len();
     drop(ids);
     let weld_of = |c: &crate::mesh::Corner| weld.get(c.position as usize).map(|&w| w as usize);
-    let mut start = vec![0usize; welded + 1];
-    let mut last = vec![u32::MAX; welded];
-    for (f, poly) in mesh.polygons.iter().enumerate() {
-        let f = u32::try_from(f).unwrap_or(u32::MAX);
-        for w in mesh.corners_of(poly).iter().filter_map(weld_of) {
-            if last[w] != f {
-                last[w] = f;
-                start[w + 1] += 1;
+    // Calls `each(w, f)` once for every welded position `w` of every face
+    // `f`, faces in order (a face with two corners at one position counts
+    // once there).
+    let faces_at_positions = |each: &mut dyn FnMut(usize, u32)| {
+        let mut last = vec![u32::MAX; welded];
+        for (f, poly) in mesh.polygons.iter().enumerate() {
+            let f = u32::try_from(f).unwrap_or(u32::MAX);
+            for w in mesh.corners_of(poly).iter().filter_map(weld_of) {
+                if last[w] != f {
+                    last[w] = f;
+                    each(w, f);
+                }
             }
         }
-    }
+    };
+    let mut start = vec![0usize; welded + 1];
+    faces_at_positions(&mut |w, _| start[w + 1] += 1);
     for w in 0..welded {
         start[w + 1] += start[w];
     }
     let mut at = vec![0u32; start[welded]];
     let mut fill = start.clone();
-    last.fill(u32::MAX);
-    for (f, poly) in mesh.polygons.iter().enumerate() {
-        let f = u32::try_from(f).unwrap_or(u32::MAX);
-        for w in mesh.corners_of(poly).iter().filter_map(weld_of) {
-            if last[w] != f {
-                last[w] = f;
-                at[fill[w]] = f;
-                fill[w] += 1;
-            }
-        }
-    }
-    drop((last, fill));
+    faces_at_positions(&mut |w, f| {
+        at[fill[w]] = f;
+        fill[w] += 1;
+    });
+    drop(fill);
     // Every face's unit normal, once.
     let units: Vec<DVec3> = normals64.iter().map(|n| n.normalize_or_zero()).collect();
     let crease = f64::from(crease_deg).to_radians();
