@@ -261,16 +261,23 @@ pub fn phong_from_eye(
     lights: &[EyeLight],
     terms: Terms,
 ) -> Vec3 {
-    let v = if terms.specular {
-        view_vector(p)
-    } else {
-        Vec3::ZERO
-    };
+    let v = view_if_needed(p, terms);
     let mut i = ambient * m.ka;
     for light in lights {
         i += contribution(light, p, n, v, m, terms);
     }
     i
+}
+
+/// The unit view vector at `p = P - eye` where the specular term is lit
+/// (else zero, never read).
+#[inline(always)]
+fn view_if_needed(p: DVec3, terms: Terms) -> Vec3 {
+    if terms.specular {
+        view_vector(p)
+    } else {
+        Vec3::ZERO
+    }
 }
 
 /// [`phong_from_eye`] with the normal `n` and with `-n` (front and back),
@@ -285,11 +292,7 @@ pub fn phong_from_eye_two_sided(
     lights: &[EyeLight],
     terms: Terms,
 ) -> (Vec3, Vec3) {
-    let v = if terms.specular {
-        view_vector(p)
-    } else {
-        Vec3::ZERO
-    };
+    let v = view_if_needed(p, terms);
     let (mut front, mut back) = (ambient * m.ka, ambient * m.ka);
     let nb = -n;
     for light in lights {
