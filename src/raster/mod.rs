@@ -18,6 +18,7 @@ pub mod wide8;
 
 use fixed::{ceil_div, floor_div, SubPx, SUBPX};
 use plane::{Plane, PlaneBasis};
+use wide::i32x4;
 
 /// A projected vertex: snapped pixel position, `1/w`, attributes over `w`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -272,43 +273,63 @@ impl Setup {
         (lo <= hi).then_some((lo, hi))
     }
 
-    /// Whether the bounds hold at most [`TINY`] samples: such a triangle's
-    /// coverage is [`Setup::tiny_mask`], tested sample by sample.
+    /// Whether the bounds hold at most 32 samples as 4 rows of at most 8
+    /// or 8 rows of at most 4: such a triangle's coverage is
+    /// [`Setup::tiny_mask`], and its covered samples are tested one by one.
     #[inline(always)]
     pub fn is_tiny(&self) -> bool {
-        let w = i64::from(self.cols.1) - i64::from(self.cols.0) + 1;
-        let h = i64::from(self.rows.1) - i64::from(self.rows.0) + 1;
-        w * h <= TINY
+        // Bounds are never empty, so both differences are non-negative.
+        let w = self.cols.1.wrapping_sub(self.cols.0).unsigned_abs();
+        let h = self.rows.1.wrapping_sub(self.rows.0).unsigned_abs();
+        (w < 4 && h < 8) || (w < 8 && h < 4)
+    }
+
+    /// The log2 of a tiny mask's row stride: 2 (rows of 4 bits) for bounds
+    /// at most 4 samples wide, else 3 (rows of 8 bits).
+    #[inline(always)]
+    pub fn tiny_shift(&self) -> u32 {
+        if self.cols.1.wrapping_sub(self.cols.0).unsigned_abs() < 4 {
+            2
+        } else {
+            3
+        }
     }
 
     /// For a [`Setup::is_tiny`] triangle, which samples of its bounds are
-    /// inside: bit `k` for the sample [`Setup::tiny_sample`]`(k)`, the
-    /// bounds in row-major order. Exact (the edge functions in 64 bits,
-    /// as [`Setup::covers`]). 0 for a setup that is not tiny.
+    /// inside: bit `(r << tiny_shift) + c` for the sample `c` columns and
+    /// `r` rows from the bounds' first (see [`Setup::tiny_sample`]).
+    /// Exact: the edge functions in 64 bits for bounds of at most four
+    /// samples, else in 32-bit lanes for a [`Setup::is_small`] triangle
+    /// (the values of [`Setup::small_edges`]) and in 64 bits for any other
+    /// (as [`Setup::covers`]). 0 for a setup that is not tiny.
     #[inline(always)]
     pub fn tiny_mask(&self) -> u32 {
-        match self.cols.1 - self.cols.0 {
-            0 => self.tiny_mask_w::<1>(),
-            1 => self.tiny_mask_w::<2>(),
-            2 => self.tiny_mask_w::<3>(),
-            3 => self.tiny_mask_w::<4>(),
-            _ => 0,
+        if !self.is_tiny() {
+            return 0;
+        }
+        let h = self.rows.1 - self.rows.0 + 1;
+        match (self.cols.1 - self.cols.0, h) {
+            (0, ..=4) => self.tiny_mask_w::<1>(),
+            (1, ..=2) => self.tiny_mask_w::<2>(),
+            (2, 1) => self.tiny_mask_w::<3>(),
+            (3, 1) => self.tiny_mask_w::<4>(),
+            _ if !self.is_small() => self.tiny_mask_64(),
+            (..=3, _) => self.tiny_mask_32::<1>(),
+            _ => self.tiny_mask_32::<2>(),
         }
     }
 
-    /// [`Setup::tiny_mask`] for bounds `W` samples wide: each edge's
-    /// function (as [`Setup::edges`]) at the four lanes, or-ed so that a
-    /// lane is inside where no sign bit is set.
+    /// [`Setup::tiny_mask`] for bounds `W` samples wide and at most four
+    /// samples in all (most of a dense mesh's far triangles): each edge's
+    /// function in 64 bits at four lanes, or-ed so that a lane is inside
+    /// where no sign bit is set.
     #[inline(always)]
     fn tiny_mask_w<const W: i64>(&self) -> u32 {
         let h = i64::from(self.rows.1) - i64::from(self.rows.0) + 1;
-        if W * h > TINY {
-            return 0;
-        }
         let xx = SUBPX * i64::from(self.cols.0) + SUBPX / 2;
         let yy = SUBPX * i64::from(self.rows.0) + SUBPX / 2;
         let (x, y) = (self.x.map(i64::from), self.y.map(i64::from));
-        let mut lanes = [0i64; TINY as usize];
+        let mut lanes = [0i64; 4];
         for (i, j) in [(0, 1), (1, 2), (2, 0)] {
             let (dx, dy) = (x[j] - x[i], y[j] - y[i]);
             let top_left = (dy < 0) | ((dy == 0) & (dx > 0));
@@ -319,9 +340,69 @@ impl Setup {
                 *lane |= e0 + (k % W) * col + (k / W) * row;
             }
         }
+        // W is at most 4: rows of 4 bits.
         let mut mask = 0u32;
         for (k, lane) in (0i64..).zip(lanes) {
-            mask |= u32::from((lane >= 0) & (k < W * h)) << k;
+            mask |= u32::from((lane >= 0) & (k < W * h)) << (4 * (k / W) + k % W);
+        }
+        mask
+    }
+
+    /// [`Setup::tiny_mask`] of a small triangle: each row of the bounds as
+    /// `G` groups of four 32-bit lanes per edge (rows of `4 G` bits, at
+    /// most `8 / G` rows), or-ed so that a lane is inside where no sign
+    /// bit is set. Lanes past the bounds' columns may wrap; they are
+    /// masked off.
+    #[inline(always)]
+    #[allow(clippy::cast_possible_truncation, clippy::cast_possible_wrap)]
+    fn tiny_mask_32<const G: usize>(&self) -> u32 {
+        let e = self.small_edges(i64::from(self.rows.0));
+        let mut lanes = [[i32x4::ZERO; G]; 3];
+        for (k, lane) in lanes.iter_mut().enumerate() {
+            let c = e.col[k];
+            let c2 = c.wrapping_add(c);
+            lane[0] = i32x4::splat(e.start[k]) + i32x4::new([0, c, c2, c2.wrapping_add(c)]);
+            for g in 1..G {
+                lane[g] = lane[g - 1] + i32x4::splat(c2.wrapping_add(c2));
+            }
+        }
+        let stride = 4 * G as u32;
+        let rows = (self.rows.1.wrapping_sub(self.rows.0).unsigned_abs() + 1).min(32 / stride);
+        let mut mask = 0u32;
+        for r in 0..rows {
+            let mut outside = 0u32;
+            for (g, ((a, b), c)) in lanes[0].iter().zip(&lanes[1]).zip(&lanes[2]).enumerate() {
+                outside |= (*a | *b | *c).to_bitmask() << (4 * g);
+            }
+            mask |= (!outside & ((1 << stride) - 1)) << (stride * r);
+            for (k, lane) in lanes.iter_mut().enumerate() {
+                let step = i32x4::splat(e.row[k]);
+                for l in lane.iter_mut() {
+                    *l += step;
+                }
+            }
+        }
+        let w = self.cols.1.wrapping_sub(self.cols.0).unsigned_abs() + 1;
+        let row_bits = (1u32 << w.min(stride)) - 1;
+        mask & row_bits.wrapping_mul(if G == 1 { 0x1111_1111 } else { 0x0101_0101 })
+    }
+
+    /// [`Setup::tiny_mask`] of a triangle too big for 32-bit edge
+    /// functions (tiny bounds where a long sliver crosses the grid's
+    /// edge): each sample of the bounds by [`Setup::covers`].
+    #[inline(never)]
+    fn tiny_mask_64(&self) -> u32 {
+        let shift = self.tiny_shift();
+        let (w, h) = (
+            i64::from(self.cols.1) - i64::from(self.cols.0) + 1,
+            i64::from(self.rows.1) - i64::from(self.rows.0) + 1,
+        );
+        let mut mask = 0u32;
+        for r in 0..h.min(8) {
+            for c in 0..w.min(8) {
+                let inside = self.covers(i64::from(self.cols.0) + c, i64::from(self.rows.0) + r);
+                mask |= u32::from(inside) << ((r << shift) + c);
+            }
         }
         mask
     }
@@ -329,20 +410,10 @@ impl Setup {
     /// The sample column and row of bit `k` of [`Setup::tiny_mask`].
     #[inline(always)]
     pub fn tiny_sample(&self, k: u32) -> (i64, i64) {
-        // (k % w, k / w) for bounds w wide, without a division.
-        const LANE: [[(u8, u8); 4]; 4] = [
-            [(0, 0), (0, 1), (0, 2), (0, 3)],
-            [(0, 0), (1, 0), (0, 1), (1, 1)],
-            [(0, 0), (1, 0), (2, 0), (0, 1)],
-            [(0, 0), (1, 0), (2, 0), (3, 0)],
-        ];
-        let w = usize::try_from(self.cols.1 - self.cols.0)
-            .unwrap_or(0)
-            .min(3);
-        let (dc, dr) = LANE[w][(k & 3) as usize];
+        let shift = self.tiny_shift();
         (
-            i64::from(self.cols.0) + i64::from(dc),
-            i64::from(self.rows.0) + i64::from(dr),
+            i64::from(self.cols.0) + i64::from(k & ((1 << shift) - 1)),
+            i64::from(self.rows.0) + i64::from(k >> shift),
         )
     }
 
@@ -422,9 +493,6 @@ impl SmallEdges {
     }
 }
 
-/// The most samples a [`Setup::is_tiny`] triangle's bounds hold.
-pub const TINY: i64 = 4;
-
 /// The bound (grid units, exclusive) on a small triangle's extent.
 const SMALL: i64 = 1 << 15;
 
@@ -471,6 +539,9 @@ mod tests {
             ((seed >> 11) as f64 / (1u64 << 53) as f64) * scale
         };
         let (mut tiny, mut rejected, mut big_tiny, mut far) = (0, 0, 0, 0);
+        // Tiny bounds of the 32-bit lanes: rows of 8 bits (wider than 4
+        // samples) and more than 4 rows of 4 bits.
+        let (mut wide_tiny, mut tall_tiny) = (0, 0);
         for samples in [1u32, 2, 3] {
             let grid = Grid::new(12, 9, samples);
             for n in 0..20000 {
@@ -523,11 +594,14 @@ mod tests {
                 }
                 tiny += 1;
                 big_tiny += usize::from(!s.is_small());
+                let h = s.rows.1 - s.rows.0 + 1;
+                wide_tiny += usize::from(s.is_small() && s.tiny_shift() == 3);
+                tall_tiny += usize::from(s.is_small() && h > 4);
                 let mask = s.tiny_mask();
                 assert_ne!(mask, 0, "a tiny setup that covers nothing: {v:?}");
                 assert_eq!(s.cover, mask);
                 let mut from_mask = std::collections::BTreeSet::new();
-                for k in 0..4 {
+                for k in 0..32 {
                     if mask >> k & 1 != 0 {
                         from_mask.insert(s.tiny_sample(k));
                     }
@@ -547,6 +621,10 @@ mod tests {
         assert!(
             tiny > 2000 && rejected > 2000,
             "{tiny} tiny, {rejected} rejected"
+        );
+        assert!(
+            wide_tiny > 500 && tall_tiny > 500,
+            "{wide_tiny} wide and {tall_tiny} tall tiny setups"
         );
         // Tiny bounds of triangles reaching far off the grid (edge
         // functions beyond 32 bits) were among them.

@@ -715,25 +715,28 @@ impl Band {
         stats: &mut BandStats,
     ) {
         let plane = setup.inv_w;
-        let cols = usize::try_from(self.cols).unwrap_or(0);
         let mut payload = if lazy.is_some() { None } else { Some(id) };
-        // At most four samples in the bounds (a dense mesh's far
-        // triangles): each covered one is depth-tested on its own.
+        let (c0, r0) = (i64::from(setup.cols.0), i64::from(setup.rows.0));
+        let shift = setup.tiny_shift();
         let mut mask = setup.cover;
+        // The band index of the bounds' first sample. A sample in a row
+        // above the band has a negative index, one below it an index past
+        // the band's end (its column is in the grid): both are skipped.
+        let base = (r0 - self.row0) * self.cols + c0;
+        let (mut tested, mut written) = (0u64, 0u64);
         while mask != 0 {
-            let (c, r) = setup.tiny_sample(mask.trailing_zeros());
+            let k = mask.trailing_zeros();
             mask &= mask - 1;
-            if r < self.row0 || r >= self.row0 + self.rows {
-                continue;
-            }
-            let (px, py) = (grid.coord(c), grid.coord(r));
+            let (r, c) = (i64::from(k >> shift), i64::from(k & ((1 << shift) - 1)));
+            let (px, py) = (grid.coord(c0 + c), grid.coord(r0 + r));
             let z = plane.row(py) + plane.a * (px - plane.x0);
-            let k = usize::try_from(r - self.row0).unwrap_or(0) * cols
-                + usize::try_from(c).unwrap_or(0);
-            let (Some(d), Some(i)) = (self.depth.get_mut(k), self.id.get_mut(k)) else {
+            let Ok(o) = usize::try_from(base + r * self.cols + c) else {
                 continue;
             };
-            stats.tested += 1;
+            let (Some(d), Some(i)) = (self.depth.get_mut(o), self.id.get_mut(o)) else {
+                continue;
+            };
+            tested += 1;
             if z > *d {
                 *d = z;
                 *i = match (payload, lazy.as_mut()) {
@@ -745,9 +748,11 @@ impl Band {
                     }
                     (None, None) => id,
                 };
-                stats.written += 1;
+                written += 1;
             }
         }
+        stats.tested += tested;
+        stats.written += written;
     }
 
     /// A small triangle at most `4 G` samples wide (whose rows fit in the
