@@ -841,6 +841,14 @@ impl Band {
     pub fn unpack_colours(&self, rgb: &mut [u8]) {
         let n = self.id.len().min(rgb.len() / 3);
         let (ids, out) = (&self.id[..n], &mut rgb[..3 * n]);
+        // Four pixels a shuffle on AVX2 CPUs (when asked for), as far as
+        // the last store fits; the rest below.
+        let done = if self.wide8 {
+            super::wide8::unpack_colours(ids, out).unwrap_or(0)
+        } else {
+            0
+        };
+        let (ids, out) = (&ids[done..], &mut out[3 * done..]);
         let mut quads = ids.chunks_exact(4);
         let mut outs = out.chunks_exact_mut(12);
         for (q, o) in (&mut quads).zip(&mut outs) {
@@ -1147,7 +1155,7 @@ mod tests {
     #[test]
     fn unpack_colours_equals_plain_twin() {
         let mut seed = 7u32;
-        for n in 0..23usize {
+        for n in (0..40usize).chain([1920, 1921, 1923]) {
             let mut b = Band::default();
             b.reset(0, 1, n as i64, false, 0);
             for v in &mut b.id {
@@ -1155,10 +1163,16 @@ mod tests {
                 *v = seed;
             }
             for out_len in [3 * n, 3 * n + 2, 3 * n.saturating_sub(2) + 1] {
-                let (mut fast, mut plain) = (vec![0xAAu8; out_len], vec![0xAAu8; out_len]);
-                b.unpack_colours(&mut fast);
-                unpack_colours_plain(&b, &mut plain);
-                assert_eq!(fast, plain, "{n} pixels into {out_len} bytes");
+                for wide8 in [false, true] {
+                    b.wide8 = wide8;
+                    let (mut fast, mut plain) = (vec![0xAAu8; out_len], vec![0xAAu8; out_len]);
+                    b.unpack_colours(&mut fast);
+                    unpack_colours_plain(&b, &mut plain);
+                    assert_eq!(
+                        fast, plain,
+                        "{n} pixels into {out_len} bytes, wide8 {wide8}"
+                    );
+                }
             }
         }
     }

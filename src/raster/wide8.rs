@@ -224,6 +224,53 @@ fn row_small_avx2(
     (n, lane_sum(tested), lane_sum(wins))
 }
 
+/// The direct flat path's unpacking (`Band::unpack_colours`): packed
+/// colours (bytes `R, G, B, x` in memory order) to 3-byte pixels, four
+/// pixels a step by one byte shuffle, over as many groups of four as leave
+/// the 16-byte store of the last in `rgb`. Returns the pixels done, or
+/// `None` (nothing done) where the CPU lacks AVX2.
+#[inline]
+pub(super) fn unpack_colours(ids: &[u32], rgb: &mut [u8]) -> Option<usize> {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if available() {
+            // SAFETY: `unpack_colours_avx2` needs only AVX2 (of which it
+            // uses SSSE3's byte shuffle), which this CPU has (checked just
+            // above).
+            #[allow(unsafe_code)]
+            return Some(unsafe { unpack_colours_avx2(ids, rgb) });
+        }
+    }
+    let _ = (ids, rgb);
+    None
+}
+
+/// [`unpack_colours`]'s loop: each group of four colours (16 bytes) is
+/// shuffled to its 12 pixel bytes (then 4 zero bytes) and stored whole at
+/// its pixels' place; the next group's store (or the caller's remainder)
+/// overwrites the 4 bytes past them.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[allow(unsafe_code)]
+fn unpack_colours_avx2(ids: &[u32], rgb: &mut [u8]) -> usize {
+    use std::arch::x86_64::{_mm_loadu_si128, _mm_setr_epi8, _mm_shuffle_epi8, _mm_storeu_si128};
+    // Groups whose 16-byte store ends within rgb (12 g + 16 <= len).
+    let groups = (ids.len() / 4).min(rgb.len().saturating_sub(4) / 12);
+    // Bytes 0-2, 4-6, 8-10, 12-14 of the four colours; -1 gives zero.
+    let pick = _mm_setr_epi8(0, 1, 2, 4, 5, 6, 8, 9, 10, 12, 13, 14, -1, -1, -1, -1);
+    for (g, q) in ids.chunks_exact(4).take(groups).enumerate() {
+        let Some(out) = rgb.get_mut(12 * g..12 * g + 16) else {
+            return 4 * g;
+        };
+        // SAFETY: `q` holds exactly four 4-byte colours and `out` exactly
+        // 16 bytes, so the unaligned 16-byte load and store stay inside
+        // them.
+        let v = unsafe { _mm_loadu_si128(q.as_ptr().cast()) };
+        unsafe { _mm_storeu_si128(out.as_mut_ptr().cast(), _mm_shuffle_epi8(v, pick)) };
+    }
+    4 * groups
+}
+
 /// The sum of a vector's eight 32-bit lanes (counts, so non-negative).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
