@@ -225,9 +225,9 @@ fn row_small_avx2(
 }
 
 /// The direct flat path's unpacking (`Band::unpack_colours`): packed
-/// colours (bytes `R, G, B, x` in memory order) to 3-byte pixels, four
-/// pixels a step by one byte shuffle, over as many groups of four as leave
-/// the 16-byte store of the last in `rgb`. Returns the pixels done, or
+/// colours (bytes `R, G, B, x` in memory order) to 3-byte pixels, eight
+/// pixels a step by one byte shuffle, over as many steps as leave the
+/// last 16-byte store in `rgb`. Returns the pixels done, or
 /// `None` (nothing done) where the CPU lacks AVX2.
 #[inline]
 pub(super) fn unpack_colours(ids: &[u32], rgb: &mut [u8]) -> Option<usize> {
@@ -245,30 +245,44 @@ pub(super) fn unpack_colours(ids: &[u32], rgb: &mut [u8]) -> Option<usize> {
     None
 }
 
-/// [`unpack_colours`]'s loop: each group of four colours (16 bytes) is
-/// shuffled to its 12 pixel bytes (then 4 zero bytes) and stored whole at
-/// its pixels' place; the next group's store (or the caller's remainder)
-/// overwrites the 4 bytes past them.
+/// [`unpack_colours`]'s loop, eight colours (32 bytes) a step: each half
+/// of four is shuffled to its 12 pixel bytes (then 4 zero bytes) and
+/// stored whole at its pixels' place, the low half first; the 4 bytes past
+/// each are overwritten by the next store (or by the caller's remainder).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 #[allow(unsafe_code)]
 fn unpack_colours_avx2(ids: &[u32], rgb: &mut [u8]) -> usize {
-    use std::arch::x86_64::{_mm_loadu_si128, _mm_setr_epi8, _mm_shuffle_epi8, _mm_storeu_si128};
-    // Groups whose 16-byte store ends within rgb (12 g + 16 <= len).
-    let groups = (ids.len() / 4).min(rgb.len().saturating_sub(4) / 12);
-    // Bytes 0-2, 4-6, 8-10, 12-14 of the four colours; -1 gives zero.
-    let pick = _mm_setr_epi8(0, 1, 2, 4, 5, 6, 8, 9, 10, 12, 13, 14, -1, -1, -1, -1);
-    for (g, q) in ids.chunks_exact(4).take(groups).enumerate() {
-        let Some(out) = rgb.get_mut(12 * g..12 * g + 16) else {
-            return 4 * g;
+    use std::arch::x86_64::{
+        _mm256_castsi256_si128, _mm256_extracti128_si256, _mm256_loadu_si256, _mm256_setr_epi8,
+        _mm256_shuffle_epi8, _mm_storeu_si128,
+    };
+    // Steps whose last 16-byte store ends within rgb (24 g + 28 <= len).
+    let steps = (ids.len() / 8).min(rgb.len().saturating_sub(4) / 24);
+    // In each half: bytes 0-2, 4-6, 8-10, 12-14 of its four colours; -1
+    // gives zero.
+    #[rustfmt::skip]
+    let pick = _mm256_setr_epi8(
+        0, 1, 2, 4, 5, 6, 8, 9, 10, 12, 13, 14, -1, -1, -1, -1,
+        0, 1, 2, 4, 5, 6, 8, 9, 10, 12, 13, 14, -1, -1, -1, -1,
+    );
+    for (g, q) in ids.chunks_exact(8).take(steps).enumerate() {
+        let Some(out) = rgb.get_mut(24 * g..24 * g + 28) else {
+            return 8 * g;
         };
-        // SAFETY: `q` holds exactly four 4-byte colours and `out` exactly
-        // 16 bytes, so the unaligned 16-byte load and store stay inside
-        // them.
-        let v = unsafe { _mm_loadu_si128(q.as_ptr().cast()) };
-        unsafe { _mm_storeu_si128(out.as_mut_ptr().cast(), _mm_shuffle_epi8(v, pick)) };
+        // SAFETY: `q` holds exactly eight 4-byte colours (32 bytes), and
+        // the two 16-byte stores at 0 and 12 end within the 28 bytes of
+        // `out`.
+        let v = _mm256_shuffle_epi8(unsafe { _mm256_loadu_si256(q.as_ptr().cast()) }, pick);
+        unsafe { _mm_storeu_si128(out.as_mut_ptr().cast(), _mm256_castsi256_si128(v)) };
+        unsafe {
+            _mm_storeu_si128(
+                out[12..].as_mut_ptr().cast(),
+                _mm256_extracti128_si256::<1>(v),
+            );
+        };
     }
-    4 * groups
+    8 * steps
 }
 
 /// The sum of a vector's eight 32-bit lanes (counts, so non-negative).
