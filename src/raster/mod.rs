@@ -125,6 +125,7 @@ impl Grid {
 /// Sets up a triangle of snapped vertices for `grid`. `None` when it covers
 /// no sample (zero area, or no sample row or column inside its bounds):
 /// that rejection is exact, since such a triangle can cover nothing.
+#[inline(always)]
 pub fn setup(v: &[ScreenVertex; 3], grid: &Grid, tag: u32) -> Option<Setup> {
     let s = i64::from(grid.samples);
     let mut x = [v[0].x.0 * s, v[1].x.0 * s, v[2].x.0 * s];
@@ -138,7 +139,7 @@ pub fn setup(v: &[ScreenVertex; 3], grid: &Grid, tag: u32) -> Option<Setup> {
         x.swap(1, 2);
         y.swap(1, 2);
     }
-    let (cols, rows) = bounds(x, y, grid)?;
+    let (cols, rows, small) = bounds(x, y, grid)?;
     #[allow(clippy::cast_possible_truncation)]
     let mut st = Setup {
         // The bit budget (fixed.rs) keeps grid coordinates below 2^29.
@@ -154,7 +155,7 @@ pub fn setup(v: &[ScreenVertex; 3], grid: &Grid, tag: u32) -> Option<Setup> {
     // far triangles) is tested against them now, exactly: if it covers
     // none it is rejected before its plane is made or it is stored.
     if st.is_tiny() {
-        st.cover = st.tiny_mask();
+        st.cover = st.tiny_mask_of(small);
         if st.cover == 0 {
             return None;
         }
@@ -165,10 +166,11 @@ pub fn setup(v: &[ScreenVertex; 3], grid: &Grid, tag: u32) -> Option<Setup> {
 }
 
 /// The sample columns and rows a triangle's bounds hold, clipped to the
-/// grid, or `None` if either range is empty.
+/// grid, or `None` if either range is empty; and whether the triangle is
+/// [`Setup::is_small`] (from the same extremes).
 #[inline]
-#[allow(clippy::cast_possible_truncation)]
-fn bounds(x: [i64; 3], y: [i64; 3], grid: &Grid) -> Option<((i32, i32), (i32, i32))> {
+#[allow(clippy::cast_possible_truncation, clippy::type_complexity)]
+fn bounds(x: [i64; 3], y: [i64; 3], grid: &Grid) -> Option<((i32, i32), (i32, i32), bool)> {
     // Sample centres sit at SUBPX * c + SUBPX / 2 in grid units.
     let half = SUBPX / 2;
     let xmin = x[0].min(x[1]).min(x[2]);
@@ -182,7 +184,8 @@ fn bounds(x: [i64; 3], y: [i64; 3], grid: &Grid) -> Option<((i32, i32), (i32, i3
     if c0 > c1 || r0 > r1 {
         return None;
     }
-    Some(((c0 as i32, c1 as i32), (r0 as i32, r1 as i32)))
+    let small = xmax - xmin < SMALL && ymax - ymin < SMALL;
+    Some(((c0 as i32, c1 as i32), (r0 as i32, r1 as i32), small))
 }
 
 impl Setup {
@@ -304,6 +307,12 @@ impl Setup {
     /// (as [`Setup::covers`]). 0 for a setup that is not tiny.
     #[inline(always)]
     pub fn tiny_mask(&self) -> u32 {
+        self.tiny_mask_of(self.is_small())
+    }
+
+    /// [`Setup::tiny_mask`] given [`Setup::is_small`].
+    #[inline(always)]
+    fn tiny_mask_of(&self, small: bool) -> u32 {
         if !self.is_tiny() {
             return 0;
         }
@@ -313,7 +322,7 @@ impl Setup {
             (1, ..=2) => self.tiny_mask_w::<2>(),
             (2, 1) => self.tiny_mask_w::<3>(),
             (3, 1) => self.tiny_mask_w::<4>(),
-            _ if !self.is_small() => self.tiny_mask_64(),
+            _ if !small => self.tiny_mask_64(),
             (..=3, _) => self.tiny_mask_32::<1>(),
             _ => self.tiny_mask_32::<2>(),
         }
