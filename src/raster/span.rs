@@ -544,7 +544,9 @@ impl Band {
     ) {
         if let Some(shader) = immediate {
             self.draw_immediate(grid, setup, id, shader, stats);
-        } else if coverage == Coverage::Auto && setup.is_tiny() {
+        } else if coverage == Coverage::Auto && setup.cover != 0 {
+            // A setup has coverage exactly when it is tiny (a tiny one that
+            // covers nothing is not set up).
             self.draw_tiny(grid, setup, id, lazy, stats);
         } else {
             self.draw_rows(grid, setup, id, lazy, coverage, stats);
