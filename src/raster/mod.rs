@@ -318,27 +318,30 @@ impl Setup {
         }
         let h = self.rows.1 - self.rows.0 + 1;
         match (self.cols.1 - self.cols.0, h) {
-            (0, ..=4) => self.tiny_mask_w::<1>(),
-            (1, ..=2) => self.tiny_mask_w::<2>(),
-            (2, 1) => self.tiny_mask_w::<3>(),
-            (3, 1) => self.tiny_mask_w::<4>(),
+            (0, 1) => self.tiny_mask_w::<1, 1>(),
+            (0, 2) => self.tiny_mask_w::<1, 2>(),
+            (0, 3) => self.tiny_mask_w::<1, 3>(),
+            (0, 4) => self.tiny_mask_w::<1, 4>(),
+            (1, 1) => self.tiny_mask_w::<2, 2>(),
+            (1, 2) => self.tiny_mask_w::<2, 4>(),
+            (2, 1) => self.tiny_mask_w::<3, 3>(),
+            (3, 1) => self.tiny_mask_w::<4, 4>(),
             _ if !small => self.tiny_mask_64(),
             (..=3, _) => self.tiny_mask_32::<1>(),
             _ => self.tiny_mask_32::<2>(),
         }
     }
 
-    /// [`Setup::tiny_mask`] for bounds `W` samples wide and at most four
-    /// samples in all (most of a dense mesh's far triangles): each edge's
-    /// function in 64 bits at four lanes, or-ed so that a lane is inside
-    /// where no sign bit is set.
+    /// [`Setup::tiny_mask`] for bounds `W` samples wide holding `N`
+    /// samples, at most four (most of a dense mesh's far triangles): each
+    /// edge's function in 64 bits at `N` lanes, or-ed so that a lane is
+    /// inside where no sign bit is set.
     #[inline(always)]
-    fn tiny_mask_w<const W: i64>(&self) -> u32 {
-        let h = i64::from(self.rows.1) - i64::from(self.rows.0) + 1;
+    fn tiny_mask_w<const W: i64, const N: usize>(&self) -> u32 {
         let xx = SUBPX * i64::from(self.cols.0) + SUBPX / 2;
         let yy = SUBPX * i64::from(self.rows.0) + SUBPX / 2;
         let (x, y) = (self.x.map(i64::from), self.y.map(i64::from));
-        let mut lanes = [0i64; 4];
+        let mut lanes = [0i64; N];
         for (i, j) in [(0, 1), (1, 2), (2, 0)] {
             let (dx, dy) = (x[j] - x[i], y[j] - y[i]);
             let top_left = (dy < 0) | ((dy == 0) & (dx > 0));
@@ -352,7 +355,7 @@ impl Setup {
         // W is at most 4: rows of 4 bits.
         let mut mask = 0u32;
         for (k, lane) in (0i64..).zip(lanes) {
-            mask |= u32::from((lane >= 0) & (k < W * h)) << (4 * (k / W) + k % W);
+            mask |= u32::from(lane >= 0) << (4 * (k / W) + k % W);
         }
         mask
     }
