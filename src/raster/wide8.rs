@@ -1,13 +1,18 @@
-//! Stage 6, the band pass's depth loop on eight lanes (SCENE.md "Coverage
-//! and depth"): the one place with `unsafe` in the crate.
+//! Stage 6, the band pass's depth loops and colour unpacking on eight
+//! lanes (SCENE.md "Coverage and depth"): the one place with `unsafe` in
+//! the crate.
 //!
 //! On a CPU with AVX2 (detected at run time), the depth loop of an exact
-//! span runs eight samples per step in 256-bit registers: the same IEEE
-//! operations per lane as [`span`](super::span)'s four-lane loop, which is
-//! its safe twin (tested against it bit for bit in `span`'s tests), so the
-//! depths, winners and counts are the same. The only `unsafe` is the call
-//! of the function compiled for AVX2, made after the CPU was seen to have
-//! it. BENCHMARKS.md ("Run 5") has what it saves.
+//! span and the row loop of a small triangle run eight samples per step in
+//! 256-bit registers: the same IEEE operations per lane as
+//! [`span`](super::span)'s four-lane loops, which are their safe twins
+//! (tested against them bit for bit in `span`'s tests), so the depths,
+//! winners and counts are the same. The direct flat path's packed colours
+//! are unpacked to 3-byte pixels eight at a time by a byte shuffle, tested
+//! against the plain unpacking. The only `unsafe` is the call of each
+//! function compiled for AVX2, made after the CPU was seen to have it, and
+//! the loads and stores of whole chunks. BENCHMARKS.md ("Run 5", "Run 6")
+//! has what they save.
 
 use super::span::RowDepth;
 
