@@ -68,6 +68,9 @@ pub struct Options {
     /// triangles' corners read (else light every corner of every triangle
     /// set up, as it comes).
     pub vertex_light_table: bool,
+    /// The band pass asks the CPU to load the setups it will read a few
+    /// bin entries ahead (a hint: else each is loaded when read).
+    pub prefetch: bool,
 }
 
 impl Default for Options {
@@ -85,6 +88,7 @@ impl Default for Options {
             eager_front: true,
             wide8: true,
             vertex_light_table: true,
+            prefetch: true,
         }
     }
 }
@@ -105,6 +109,7 @@ impl Options {
         eager_front: false,
         wide8: false,
         vertex_light_table: false,
+        prefetch: false,
     };
 }
 
@@ -537,7 +542,11 @@ fn render_inner(
         ..
     } = scratch;
     let set = &*set;
-    let base = Surfaces { set, ctx: &ctx };
+    let base = Surfaces {
+        set,
+        ctx: &ctx,
+        prefetch: options.prefetch,
+    };
     let pass = Bands {
         grid: &grid,
         set,
@@ -1460,6 +1469,9 @@ struct Bands<'a> {
     ids: Option<std::sync::Mutex<Vec<u32>>>,
 }
 
+/// How many bin entries ahead the band pass prefetches setups.
+const PREFETCH_AHEAD: usize = 8;
+
 /// In a setup's tag: the rest is the triangle's packed colour (see
 /// [`Options::eager_front`]), not its face slot.
 const COLOUR_TAG: u32 = 1 << 30;
@@ -1506,6 +1518,7 @@ impl Bands<'_> {
         let bg = clamp01(scene.background);
         let bg = [to_u8(bg.x), to_u8(bg.y), to_u8(bg.z)];
         let chunks = &set.chunks[..set.used];
+        let prefetch = self.options.prefetch;
         frame
             .rgb
             .par_chunks_mut(row_bytes * self.rows_per_band as usize)
@@ -1535,7 +1548,14 @@ impl Bands<'_> {
                     let Some(bin) = chunk.bins.get(b) else {
                         continue;
                     };
-                    for &local in bin {
+                    for (k, &local) in bin.iter().enumerate() {
+                        // The setups a band reads are spread over the
+                        // frame's: start loading one a few entries ahead.
+                        if let Some(ahead) = bin.get(k + PREFETCH_AHEAD).filter(|_| prefetch) {
+                            if let Some(s) = chunk.setups.get(*ahead as usize) {
+                                crate::raster::wide8::prefetch(s);
+                            }
+                        }
                         let setup = &chunk.setups[local as usize];
                         let id = first | local;
                         if direct && setup.tag() & COLOUR_TAG != 0 {
@@ -1615,9 +1635,31 @@ impl Bands<'_> {
 struct Surfaces<'a> {
     set: &'a Frameset,
     ctx: &'a ShadeContext<'a>,
+    /// [`Options::prefetch`].
+    prefetch: bool,
 }
 
 impl Surfaces<'_> {
+    /// Prefetches what shading a sample of surface `id` reads: its setup,
+    /// draw and attribute planes (a hint: no effect on any value).
+    #[inline(always)]
+    fn prefetch_surface(&self, id: u32) {
+        if id as usize >= self.set.end_id() {
+            return;
+        }
+        let (chunk, i) = self.set.locate(id);
+        let n = self.set.n_attrs;
+        if let (Some(s), Some(d), Some(a)) = (
+            chunk.setups.get(i),
+            chunk.draws.get(i),
+            chunk.attrs.get(i * n..(i + 1) * n),
+        ) {
+            crate::raster::wide8::prefetch(s);
+            crate::raster::wide8::prefetch(d);
+            crate::raster::wide8::prefetch(a);
+        }
+    }
+
     /// Perspective-correct value of attributes `k..k+3` of setup `id` at a
     /// point.
     #[inline(always)]
@@ -1837,7 +1879,12 @@ impl<const PHONG: bool> Shader for PixelShader<'_, PHONG> {
     #[inline]
     fn shade_runs_u8(&self, grid: &Grid, py: f32, runs: &[Run], out: &mut [u8]) {
         let mut lanes = Lanes::new(self.s.ctx);
-        for run in runs {
+        for (k, run) in runs.iter().enumerate() {
+            // A run's surface is a random access into the frame's setups:
+            // start loading the one two runs ahead.
+            if let Some(ahead) = runs.get(k + 2).filter(|_| self.s.prefetch) {
+                self.s.prefetch_surface(ahead.id);
+            }
             self.gather(&mut lanes, grid, py, run, out, 0);
         }
         lanes.flush(out);
@@ -2041,6 +2088,20 @@ impl Shader for GouraudShader<'_> {
             o.copy_from_slice(&[r, g, b]);
         }
     }
+
+    /// Run by run, as the default, with each run's surface prefetched two
+    /// runs ahead (as `PixelShader`'s).
+    #[inline]
+    fn shade_runs_u8(&self, grid: &Grid, py: f32, runs: &[Run], out: &mut [u8]) {
+        for (k, run) in runs.iter().enumerate() {
+            if let Some(ahead) = runs.get(k + 2).filter(|_| self.s.prefetch) {
+                self.s.prefetch_surface(ahead.id);
+            }
+            if let Some(o) = out.get_mut(3 * run.start as usize..3 * run.end as usize) {
+                self.shade_run_u8(run.id, grid, i64::from(run.start), py, o);
+            }
+        }
+    }
 }
 
 /// What the renderer evaluates the lighting with at one sample: the
@@ -2110,7 +2171,11 @@ pub fn sample_geometry(scene: &Scene, world: &World) -> Vec<Option<SampleGeometr
     );
     let set = &scratch.set;
     let spheres = sphere::prepare_spheres(scene, &clip_from_world);
-    let surfaces = Surfaces { set, ctx: &ctx };
+    let surfaces = Surfaces {
+        set,
+        ctx: &ctx,
+        prefetch: false,
+    };
     // Gouraud: the renderer's own vertex-colour planes, for its exact value
     // (the setups are the same triangles in the same order in any layout).
     let gouraud_ctx = ShadeContext::new(scene, world, Terms::ALL);
@@ -2197,6 +2262,7 @@ pub fn sample_geometry(scene: &Scene, world: &World) -> Vec<Option<SampleGeometr
                 let g_surfaces = Surfaces {
                     set: &g.set,
                     ctx: &gouraud_ctx,
+                    prefetch: false,
                 };
                 let g_setup = g.set.setup(id);
                 let k = if g_setup.back() { 3 } else { 0 };

@@ -95,6 +95,13 @@ fn variants() -> Vec<(&'static str, Options)> {
                 ..d
             },
         ),
+        (
+            "no prefetch",
+            Options {
+                prefetch: false,
+                ..d
+            },
+        ),
         ("no shortcuts", Options::NO_SHORTCUTS),
     ]
 }

@@ -16,6 +16,42 @@
 
 use super::span::RowDepth;
 
+/// Asks the CPU to start loading the cache lines of `value` into all cache
+/// levels, so that a read of it a little later does not wait for memory. A
+/// hint only: nothing is read, written or changed, so every result is the
+/// same with or without it.
+#[inline(always)]
+pub fn prefetch<T: ?Sized>(value: &T) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+        let first: *const i8 = std::ptr::from_ref(value).cast();
+        let size = std::mem::size_of_val(value);
+        // Every 64-byte line the value touches: a byte every 64 from its
+        // first, and its last.
+        let mut offset = 0;
+        while offset < size {
+            // SAFETY: `_mm_prefetch` needs SSE, which every x86_64 CPU has
+            // (it is in the target's baseline). A prefetch never faults and
+            // has no effect on memory; the address lies in `value`.
+            #[allow(unsafe_code)]
+            unsafe {
+                _mm_prefetch::<_MM_HINT_T0>(first.wrapping_add(offset));
+            }
+            offset += 64;
+        }
+        if size > 0 {
+            // SAFETY: as above; the value's last byte.
+            #[allow(unsafe_code)]
+            unsafe {
+                _mm_prefetch::<_MM_HINT_T0>(first.wrapping_add(size - 1));
+            }
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = value;
+}
+
 /// Whether this CPU runs the eight-lane loop (AVX2), asked once and
 /// cached by the standard library.
 #[inline]
