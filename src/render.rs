@@ -954,6 +954,7 @@ fn build_setups(
         eager_front,
         keep_draws,
         vertex_light: light_table.then_some(&vertex_light[..]),
+        prefetch: options.prefetch,
     };
     set.chunks[..n_chunks]
         .par_iter_mut()
@@ -1176,6 +1177,8 @@ struct ChunkJob<'a> {
     /// Gouraud: the frame's vertex light table (`Scratch::vertex_light`),
     /// if the corners read it.
     vertex_light: Option<&'a [[f32; ATTRS]]>,
+    /// [`Options::prefetch`].
+    prefetch: bool,
 }
 
 impl ChunkJob<'_> {
@@ -1243,6 +1246,18 @@ impl ChunkJob<'_> {
             .vertex_light
             .map(|t| &t[mf.light_base..mf.light_base + model.light_keys.len()]);
         for (t, (tri, vi)) in tris.iter().zip(tri_verts).enumerate() {
+            // A mesh's vertices are shared by triangles far apart in its
+            // order: start loading those of a triangle a few ahead.
+            if let Some(ahead) = tri_verts
+                .get(t + VERTEX_PREFETCH_AHEAD)
+                .filter(|_| self.prefetch)
+            {
+                for &i in ahead {
+                    if let Some(v) = verts.get(i as usize) {
+                        crate::raster::wide8::prefetch(v);
+                    }
+                }
+            }
             let tv = vi.map(|i| verts[i as usize]);
             let face = Face {
                 model,
@@ -1468,6 +1483,9 @@ struct Bands<'a> {
     /// Per-sample winners of the whole grid, when asked for.
     ids: Option<std::sync::Mutex<Vec<u32>>>,
 }
+
+/// How many triangles ahead the setup loop prefetches vertices.
+const VERTEX_PREFETCH_AHEAD: usize = 8;
 
 /// How many bin entries ahead the band pass prefetches setups.
 const PREFETCH_AHEAD: usize = 8;
