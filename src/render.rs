@@ -22,7 +22,7 @@ use crate::mesh::Mesh;
 use crate::prepare::{prepare, FaceId, WorldModel, WorldTriangle};
 use crate::raster::fixed::{SubPx, MAX_ABS_PX, SUBPX};
 use crate::raster::plane::{Plane, PlaneBasis};
-use crate::raster::span::{Band, BandStats, Coverage, Run, Shader, NONE};
+use crate::raster::span::{prefetch_run_ahead, Band, BandStats, Coverage, Run, Shader, NONE};
 use crate::raster::{setup, Grid, ScreenVertex, Setup};
 use crate::scene::{Cull, Material, Scene, Shading};
 use crate::sphere;
@@ -68,8 +68,11 @@ pub struct Options {
     /// triangles' corners read (else light every corner of every triangle
     /// set up, as it comes).
     pub vertex_light_table: bool,
-    /// The band pass asks the CPU to load the setups it will read a few
-    /// bin entries ahead (a hint: else each is loaded when read).
+    /// Ask the CPU to load data a little before it is read (a hint: else
+    /// each is loaded when read): the setup loop the vertices of the
+    /// triangle a few ahead, the band pass the setups a few bin entries
+    /// ahead, and faceted, phong and gouraud shading the surface of the
+    /// run a few ahead.
     pub prefetch: bool,
 }
 
@@ -1659,10 +1662,11 @@ struct Surfaces<'a> {
 
 impl Surfaces<'_> {
     /// Prefetches what shading a sample of surface `id` reads: its setup,
-    /// draw and attribute planes (a hint: no effect on any value).
+    /// draw and attribute planes (a hint: no effect on any value), where
+    /// [`Options::prefetch`] asks for it.
     #[inline(always)]
     fn prefetch_surface(&self, id: u32) {
-        if id as usize >= self.set.end_id() {
+        if !self.prefetch || id as usize >= self.set.end_id() {
             return;
         }
         let (chunk, i) = self.set.locate(id);
@@ -1898,14 +1902,15 @@ impl<const PHONG: bool> Shader for PixelShader<'_, PHONG> {
     fn shade_runs_u8(&self, grid: &Grid, py: f32, runs: &[Run], out: &mut [u8]) {
         let mut lanes = Lanes::new(self.s.ctx);
         for (k, run) in runs.iter().enumerate() {
-            // A run's surface is a random access into the frame's setups:
-            // start loading the one two runs ahead.
-            if let Some(ahead) = runs.get(k + 2).filter(|_| self.s.prefetch) {
-                self.s.prefetch_surface(ahead.id);
-            }
+            prefetch_run_ahead(self, runs, k);
             self.gather(&mut lanes, grid, py, run, out, 0);
         }
         lanes.flush(out);
+    }
+
+    #[inline]
+    fn prefetch_surface(&self, id: u32) {
+        self.s.prefetch_surface(id);
     }
 }
 
@@ -2107,18 +2112,9 @@ impl Shader for GouraudShader<'_> {
         }
     }
 
-    /// Run by run, as the default, with each run's surface prefetched two
-    /// runs ahead (as `PixelShader`'s).
     #[inline]
-    fn shade_runs_u8(&self, grid: &Grid, py: f32, runs: &[Run], out: &mut [u8]) {
-        for (k, run) in runs.iter().enumerate() {
-            if let Some(ahead) = runs.get(k + 2).filter(|_| self.s.prefetch) {
-                self.s.prefetch_surface(ahead.id);
-            }
-            if let Some(o) = out.get_mut(3 * run.start as usize..3 * run.end as usize) {
-                self.shade_run_u8(run.id, grid, i64::from(run.start), py, o);
-            }
-        }
+    fn prefetch_surface(&self, id: u32) {
+        self.s.prefetch_surface(id);
     }
 }
 

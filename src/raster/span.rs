@@ -54,14 +54,22 @@ pub trait Shader: Sync {
         }
     }
 
+    /// A hint that surface `id` is shaded soon: a shader may start loading
+    /// what it reads of it (no effect on any value). The default does
+    /// nothing.
+    #[inline]
+    fn prefetch_surface(&self, _id: u32) {}
+
     /// [`Shader::shade_run_u8`] for several runs of one sample row `py`
     /// (one sample a pixel): run `(id, start, end)` covers sample columns
     /// `start..end` of the row, whose bytes `out` holds (3 a sample). The
     /// runs do not overlap. A shader may light the samples of several runs
-    /// together; the default shades run by run.
+    /// together; the default shades run by run, each after
+    /// [`prefetch_run_ahead`].
     #[inline]
     fn shade_runs_u8(&self, grid: &Grid, py: f32, runs: &[Run], out: &mut [u8]) {
-        for run in runs {
+        for (k, run) in runs.iter().enumerate() {
+            prefetch_run_ahead(self, runs, k);
             self.shade_run_u8(
                 run.id,
                 grid,
@@ -70,6 +78,20 @@ pub trait Shader: Sync {
                 &mut out[3 * run.start as usize..3 * run.end as usize],
             );
         }
+    }
+}
+
+/// How many runs ahead of the one being shaded a row's shading hints its
+/// surface ([`Shader::prefetch_surface`]).
+const RUN_PREFETCH_AHEAD: usize = 2;
+
+/// Hints `shader` at the surface of the run [`RUN_PREFETCH_AHEAD`] after
+/// run `k` of `runs` (a run's surface is a random access into the frame's
+/// setups), if there is one.
+#[inline(always)]
+pub fn prefetch_run_ahead<S: Shader + ?Sized>(shader: &S, runs: &[Run], k: usize) {
+    if let Some(ahead) = runs.get(k + RUN_PREFETCH_AHEAD) {
+        shader.prefetch_surface(ahead.id);
     }
 }
 
