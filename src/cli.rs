@@ -423,9 +423,7 @@ fn render_to(
     show_stats: bool,
 ) -> Result<(), Error> {
     let start = Instant::now();
-    let world = World::new(loaded, World::needs_vertex_normals(loaded.scene.shading));
-    let mut renderer = Renderer::new(threads);
-    warn_if_fewer_threads(threads, &renderer, "rendering");
+    let (world, mut renderer) = placed_on_threads(loaded, threads, "rendering");
     let (frame, stats) = renderer.render(&loaded.scene, &world, &Options::default());
     write_and_say(&frame, output, loaded, "", start.elapsed())?;
     if show_stats {
@@ -445,16 +443,19 @@ fn render_to(
     Ok(())
 }
 
-/// Warns (on stderr) when the pool of `threads` workers asked for could not
-/// be started, so that frames run on another count: `doing` names what
-/// then runs on it.
-fn warn_if_fewer_threads(threads: usize, renderer: &Renderer, doing: &str) {
+/// `loaded` placed for its shading mode, and a renderer on `threads`
+/// workers; warns (on stderr) when that pool could not be started, so that
+/// frames run on another count (`doing` names what then runs on it).
+fn placed_on_threads(loaded: &Loaded, threads: usize, doing: &str) -> (World, Renderer) {
+    let world = World::new(loaded, World::needs_vertex_normals(loaded.scene.shading));
+    let renderer = Renderer::new(threads);
     if threads != 0 && renderer.threads() != threads {
         eprintln!(
             "scanline: warning: could not start {threads} worker threads; {doing} on {}",
             renderer.threads()
         );
     }
+    (world, renderer)
 }
 
 /// Frame times and counters of `scanline bench`.
@@ -559,9 +560,7 @@ impl std::fmt::Display for BenchReport {
 
 /// Renders `frames` frames (after two warm-up frames) and reports.
 pub fn bench(loaded: &Loaded, frames: u32, threads: usize) -> BenchReport {
-    let world = World::new(loaded, World::needs_vertex_normals(loaded.scene.shading));
-    let mut renderer = Renderer::new(threads);
-    warn_if_fewer_threads(threads, &renderer, "timing");
+    let (world, mut renderer) = placed_on_threads(loaded, threads, "timing");
     let options = Options::default();
     // The frame's buffer is reused, as a viewer's would be.
     let mut frame = crate::frame::Frame::new(0, 0);
