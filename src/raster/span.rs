@@ -85,7 +85,7 @@ pub trait Shader: Sync {
 /// surface ([`Shader::prefetch_surface`]).
 const RUN_PREFETCH_AHEAD: usize = 2;
 
-/// Hints `shader` at the surface of the run [`RUN_PREFETCH_AHEAD`] after
+/// Hints `shader` at the surface of the run `RUN_PREFETCH_AHEAD` (2) after
 /// run `k` of `runs` (a run's surface is a random access into the frame's
 /// setups), if there is one.
 #[inline(always)]
