@@ -135,10 +135,11 @@ pub fn setup(v: &[ScreenVertex; 3], grid: &Grid, tag: u32) -> Option<Setup> {
         return None;
     }
     let back = area2 > 0;
-    if area2 < 0 {
-        x.swap(1, 2);
-        y.swap(1, 2);
-    }
+    // Front and back faces alternate unpredictably: swap vertices 1 and 2
+    // of a counter-clockwise triangle by selects, not a branch.
+    let (x1, x2, y1, y2) = (x[1], x[2], y[1], y[2]);
+    x = [x[0], if back { x1 } else { x2 }, if back { x2 } else { x1 }];
+    y = [y[0], if back { y1 } else { y2 }, if back { y2 } else { y1 }];
     let (cols, rows, small) = bounds(x, y, grid)?;
     #[allow(clippy::cast_possible_truncation)]
     let mut st = Setup {
@@ -284,7 +285,8 @@ impl Setup {
         // Bounds are never empty, so both differences are non-negative.
         let w = self.cols.1.wrapping_sub(self.cols.0).unsigned_abs();
         let h = self.rows.1.wrapping_sub(self.rows.0).unsigned_abs();
-        (w < 4 && h < 8) || (w < 8 && h < 4)
+        // Non-short-circuit: no branches on the bounds' shape.
+        ((w < 4) & (h < 8)) | ((w < 8) & (h < 4))
     }
 
     /// The log2 of a tiny mask's row stride: 2 (rows of 4 bits) for bounds
@@ -316,46 +318,52 @@ impl Setup {
         if !self.is_tiny() {
             return 0;
         }
-        let h = self.rows.1 - self.rows.0 + 1;
-        match (self.cols.1 - self.cols.0, h) {
-            (0, 1) => self.tiny_mask_w::<1, 1>(),
-            (0, 2) => self.tiny_mask_w::<1, 2>(),
-            (0, 3) => self.tiny_mask_w::<1, 3>(),
-            (0, 4) => self.tiny_mask_w::<1, 4>(),
-            (1, 1) => self.tiny_mask_w::<2, 2>(),
-            (1, 2) => self.tiny_mask_w::<2, 4>(),
-            (2, 1) => self.tiny_mask_w::<3, 3>(),
-            (3, 1) => self.tiny_mask_w::<4, 4>(),
-            _ if !small => self.tiny_mask_64(),
-            (..=3, _) => self.tiny_mask_32::<1>(),
-            _ => self.tiny_mask_32::<2>(),
+        let w = self.cols.1.wrapping_sub(self.cols.0).unsigned_abs() + 1;
+        let h = self.rows.1.wrapping_sub(self.rows.0).unsigned_abs() + 1;
+        // Conditional branches, not a jump table over the bounds' shapes
+        // (whose indirect jump the shapes' mix mispredicts).
+        if w * h <= 4 {
+            self.tiny_mask_4(w, w * h)
+        } else if !small {
+            self.tiny_mask_64()
+        } else if w <= 4 {
+            self.tiny_mask_32::<1>()
+        } else {
+            self.tiny_mask_32::<2>()
         }
     }
 
-    /// [`Setup::tiny_mask`] for bounds `W` samples wide holding `N`
+    /// [`Setup::tiny_mask`] for bounds `w` samples wide holding `n`
     /// samples, at most four (most of a dense mesh's far triangles): each
-    /// edge's function in 64 bits at `N` lanes, or-ed so that a lane is
-    /// inside where no sign bit is set.
+    /// edge's function in 64 bits at four lanes, lane `k` the sample
+    /// `(k % w, k / w)` of the bounds, or-ed so that a lane is inside where
+    /// no sign bit is set; lanes from `n` on are dropped.
     #[inline(always)]
-    fn tiny_mask_w<const W: i64, const N: usize>(&self) -> u32 {
+    fn tiny_mask_4(&self, w: u32, n: u32) -> u32 {
+        // Per width 1..=4: each lane's column and row (rows of 4 bits).
+        const COL: [[i64; 4]; 4] = [[0, 0, 0, 0], [0, 1, 0, 1], [0, 1, 2, 0], [0, 1, 2, 3]];
+        const ROW: [[i64; 4]; 4] = [[0, 1, 2, 3], [0, 0, 1, 1], [0, 0, 0, 1], [0, 0, 0, 0]];
+        let i = (w.clamp(1, 4) - 1) as usize;
+        let (cols, rows) = (COL[i], ROW[i]);
         let xx = SUBPX * i64::from(self.cols.0) + SUBPX / 2;
         let yy = SUBPX * i64::from(self.rows.0) + SUBPX / 2;
         let (x, y) = (self.x.map(i64::from), self.y.map(i64::from));
-        let mut lanes = [0i64; N];
+        let mut lanes = [0i64; 4];
         for (i, j) in [(0, 1), (1, 2), (2, 0)] {
             let (dx, dy) = (x[j] - x[i], y[j] - y[i]);
             let top_left = (dy < 0) | ((dy == 0) & (dx > 0));
             let e0 = dx * (yy - y[i]) - dy * (xx - x[i]) - i64::from(!top_left);
             let (col, row) = (-dy * SUBPX, dx * SUBPX);
-            for (k, lane) in (0i64..).zip(lanes.iter_mut()) {
-                // Lane k is sample (k % W, k / W) of the bounds.
-                *lane |= e0 + (k % W) * col + (k / W) * row;
+            for (k, lane) in lanes.iter_mut().enumerate() {
+                *lane |= e0 + cols[k] * col + rows[k] * row;
             }
         }
-        // W is at most 4: rows of 4 bits.
         let mut mask = 0u32;
-        for (k, lane) in (0i64..).zip(lanes) {
-            mask |= u32::from(lane >= 0) << (4 * (k / W) + k % W);
+        for (k, lane) in (0u32..).zip(lanes) {
+            let (c, r) = (cols[k as usize], rows[k as usize]);
+            #[allow(clippy::cast_sign_loss, clippy::cast_possible_truncation)]
+            let bit = (4 * r + c) as u32;
+            mask |= u32::from((lane >= 0) & (k < n)) << bit;
         }
         mask
     }
@@ -380,8 +388,10 @@ impl Setup {
         }
         let stride = 4 * G as u32;
         let rows = (self.rows.1.wrapping_sub(self.rows.0).unsigned_abs() + 1).min(32 / stride);
+        // Every row a mask can hold, a fixed count (no branch on the
+        // bounds' height); rows past the bounds are masked off below.
         let mut mask = 0u32;
-        for r in 0..rows {
+        for r in 0..32 / stride {
             let mut outside = 0u32;
             for (g, ((a, b), c)) in lanes[0].iter().zip(&lanes[1]).zip(&lanes[2]).enumerate() {
                 outside |= (*a | *b | *c).to_bitmask() << (4 * g);
@@ -396,7 +406,9 @@ impl Setup {
         }
         let w = self.cols.1.wrapping_sub(self.cols.0).unsigned_abs() + 1;
         let row_bits = (1u32 << w.min(stride)) - 1;
-        mask & row_bits.wrapping_mul(if G == 1 { 0x1111_1111 } else { 0x0101_0101 })
+        #[allow(clippy::cast_possible_truncation)]
+        let in_rows = ((1u64 << (stride * rows)) - 1) as u32;
+        mask & in_rows & row_bits.wrapping_mul(if G == 1 { 0x1111_1111 } else { 0x0101_0101 })
     }
 
     /// [`Setup::tiny_mask`] of a triangle too big for 32-bit edge
