@@ -3,7 +3,7 @@
 //! viewer's frame would be). Ids say what they measure:
 //! `flat/bunny@1920x1080/1t` is flat shading of the Stanford bunny on one
 //! thread. `floor/...` is the memory floor: clearing a colour + depth pair
-//! and one depth-tested write of every pixel.
+//! and one depth-tested write of every pixel (see [`floor`]).
 //!
 //! The shared models are used when `../shared/models` exists; otherwise a
 //! generated icosphere of similar size stands in (the id says `ico82k`).
@@ -45,13 +45,41 @@ fn bunny_scene(dir: &Path, width: u32, height: u32, shading: Shading) -> (String
     (name, loaded)
 }
 
+/// The memory floor: clear a colour + depth pair, then one depth-tested
+/// write of every pixel, written to be as fast as plain safe Rust makes it
+/// (32-bit colours, as minifb's buffer holds them; branch-free selects that
+/// the compiler vectorises). `clear+write` is the floor every ratio is taken
+/// against. `clear+write-rgb8` is the same work on 3-byte colours (the
+/// frame's format) with a branch per pixel: the floor of sessions 1 to 5,
+/// kept for comparison. It is about twice as slow, so ratios to it
+/// flattered the renderer (the 4K fill came out faster than "its floor").
 fn floor(c: &mut Criterion) {
     let mut g = c.benchmark_group("floor");
     for (w, h) in [(1920usize, 1080usize), (3840, 2160)] {
-        let mut color = vec![[0u8; 3]; w * h];
+        let mut color = vec![0u32; w * h];
         let mut depth = vec![0f32; w * h];
         g.throughput(Throughput::Elements((w * h) as u64));
         g.bench_function(format!("clear+write@{w}x{h}"), |b| {
+            b.iter(|| {
+                let z0 = black_box(0.5f32);
+                // Alternating depths, so that the compiler cannot hoist the
+                // test out of the loop.
+                let zs = [z0, z0 + 1e-7];
+                let rgb = black_box(0x00c8_6432u32);
+                color.fill(0);
+                depth.fill(0.0);
+                for (c2, d2) in color.chunks_exact_mut(2).zip(depth.chunks_exact_mut(2)) {
+                    for j in 0..2 {
+                        let pass = zs[j] > d2[j];
+                        d2[j] = if pass { zs[j] } else { d2[j] };
+                        c2[j] = if pass { rgb } else { c2[j] };
+                    }
+                }
+                black_box((&color, &depth));
+            })
+        });
+        let mut color = vec![[0u8; 3]; w * h];
+        g.bench_function(format!("clear+write-rgb8@{w}x{h}"), |b| {
             b.iter(|| {
                 color.fill([0; 3]);
                 depth.fill(0.0);
