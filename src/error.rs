@@ -87,6 +87,31 @@ impl Error {
     }
 }
 
+/// Reads a whole input file (scene, OBJ, MTL): only a regular file (a
+/// symbolic link is followed). A folder, a FIFO or a device such as
+/// `/dev/zero` is refused before it is opened, so that reading it can
+/// neither block nor fill memory.
+pub fn read_input(path: &std::path::Path) -> std::io::Result<Vec<u8>> {
+    if let Some(kind) = not_a_file(&std::fs::metadata(path)?) {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            format!("not a regular file ({kind})"),
+        ));
+    }
+    std::fs::read(path)
+}
+
+/// What a path that is not a regular file is, or `None` for a file.
+pub fn not_a_file(meta: &std::fs::Metadata) -> Option<&'static str> {
+    if meta.is_file() {
+        None
+    } else if meta.is_dir() {
+        Some("a folder")
+    } else {
+        Some("a device, FIFO or socket")
+    }
+}
+
 /// One warning (a fallback the contract allows, such as a missing MTL file);
 /// the caller decides how to show it.
 #[derive(Debug, Clone, PartialEq, Eq)]

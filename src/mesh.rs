@@ -77,12 +77,12 @@ impl Mesh {
     /// Loads an OBJ file and the MTL files it names. `fallback` is the
     /// model's material from the scene.
     pub fn load(path: &Path, fallback: &Material) -> Result<Mesh> {
-        let bytes = std::fs::read(path).map_err(|e| Error::io(path, &e))?;
+        let bytes = crate::error::read_input(path).map_err(|e| Error::io(path, &e))?;
         let text = String::from_utf8_lossy(&bytes);
         let base = path.parent().unwrap_or(Path::new(""));
         Mesh::parse(&text, path, fallback, &mut |name: &str| {
             let p = base.join(name);
-            std::fs::read(&p)
+            crate::error::read_input(&p)
                 .map(|b| String::from_utf8_lossy(&b).into_owned())
                 .map_err(|e| format!("{}: {e}", p.display()))
         })
