@@ -278,6 +278,13 @@ where
         }) => {
             let loaded = load(&input, &overrides)?;
             crate::explain::check_light(&loaded.scene, light)?;
+            if let Some(dir) = &terms {
+                // Before rendering, so that a bad folder leaves no image.
+                std::fs::create_dir_all(dir).map_err(|e| Error::Flag {
+                    flag: "--terms".into(),
+                    message: format!("cannot make the folder {}: {e}", dir.display()),
+                })?;
+            }
             let output = output.unwrap_or_else(|| default_output(&input));
             if reference {
                 render_reference_to(&loaded, &output, threads)?;
