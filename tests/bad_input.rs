@@ -317,7 +317,7 @@ fn obj_cases() -> Vec<Case> {
             files: vec![("dir.obj/keep", Vec::new())],
             args: vec!["dir.obj"],
             expect: Expect::Error,
-            want: vec!["dir.obj: Is a directory"],
+            want: vec!["dir.obj: not a regular file (a folder)"],
         },
     ]
 }
@@ -391,6 +391,20 @@ fn mtl_cases() -> Vec<Case> {
 
 fn scene_cases() -> Vec<Case> {
     vec![
+        // A model path that is a folder names the key, as a missing file does.
+        Case {
+            name: "model path is a folder",
+            files: vec![
+                ("s.toml", b"[[model]]\npath = \"sub\"\n".to_vec()),
+                ("sub/m.obj", with_tri("f 1 2 3\n")),
+            ],
+            args: vec!["s.toml"],
+            expect: Expect::Error,
+            want: vec![
+                "s.toml: `model[0].path`: cannot read ",
+                "not a regular file (a folder)",
+            ],
+        },
         // Unknown keys, at every level.
         scene_case("unknown key", "bogus = 1\n", "s.toml: `bogus`: unknown key"),
         scene_case(
@@ -877,6 +891,14 @@ fn flag_cases() -> Vec<Case> {
             "unexpected argument '--bogus'",
         ),
         flag_case("no input", vec![], "<INPUT>"),
+        // Checked before rendering: no image is left.
+        Case {
+            name: "--terms names a file",
+            files: vec![("m.obj", with_tri("f 1 2 3\n")), ("afile", b"x".to_vec())],
+            args: vec!["m.obj", "--terms", "afile"],
+            expect: Expect::Usage,
+            want: vec!["--terms: cannot make the folder afile"],
+        },
         flag_case(
             "flag without its value",
             vec!["m.obj", "--width"],
@@ -1024,4 +1046,70 @@ fn every_invalid_scene_key_and_broken_toml_names_the_file_and_key() {
 #[test]
 fn bad_flags_are_usage_errors_naming_the_flag() {
     run_all(flag_cases());
+}
+
+/// A device or a FIFO where a file is expected is refused, never read: an
+/// MTL that is `/dev/zero` would fill memory and a FIFO would block. An MTL
+/// is a warning (the render goes on), an OBJ or scene an error naming it.
+#[cfg(unix)]
+#[test]
+fn devices_and_fifos_are_refused_not_read() {
+    use std::os::unix::fs::symlink;
+    use std::time::{Duration, Instant};
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    symlink("/dev/zero", d.join("zero.mtl")).unwrap();
+    symlink("/dev/zero", d.join("zero.obj")).unwrap();
+    std::fs::write(d.join("a.obj"), format!("mtllib zero.mtl\n{TRI}f 1 2 3\n")).unwrap();
+    std::fs::write(d.join("s.toml"), "[[model]]\npath = \"zero.obj\"\n").unwrap();
+    let mut cases = vec![
+        (
+            vec!["a.obj"],
+            0,
+            "zero.mtl: not a regular file (a device, FIFO or socket)",
+        ),
+        (vec!["zero.obj"], 1, "zero.obj: not a regular file"),
+        (
+            vec!["s.toml"],
+            1,
+            "`model[0].path`: cannot read zero.obj: not a regular file",
+        ),
+    ];
+    // A FIFO, where `mkfifo` exists.
+    let fifo = std::process::Command::new("mkfifo")
+        .arg(d.join("f.mtl"))
+        .status()
+        .is_ok_and(|s| s.success());
+    if fifo {
+        std::fs::write(d.join("b.obj"), format!("mtllib f.mtl\n{TRI}f 1 2 3\n")).unwrap();
+        cases.push((vec!["b.obj"], 0, "f.mtl: not a regular file"));
+    }
+    for (args, want_code, want) in cases {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_scanline"))
+            .arg("render")
+            .args(&args)
+            .args(["--width", "8", "--height", "6", "-o", "x.png"])
+            .current_dir(d)
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        let start = Instant::now();
+        let status = loop {
+            if let Some(status) = child.try_wait().unwrap() {
+                break status;
+            }
+            if start.elapsed() > Duration::from_secs(60) {
+                child.kill().unwrap();
+                panic!("{args:?}: still running after 60 s (reading a device or FIFO?)");
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        };
+        let mut stderr = String::new();
+        std::io::Read::read_to_string(&mut child.stderr.take().unwrap(), &mut stderr).unwrap();
+        assert_eq!(status.code(), Some(want_code), "{args:?}: {stderr}");
+        assert!(
+            stderr.contains(want),
+            "{args:?}: stderr lacks {want:?}:\n{stderr}"
+        );
+    }
 }
