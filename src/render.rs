@@ -155,8 +155,9 @@ impl Loaded {
     pub fn new(scene: Scene) -> Result<Loaded> {
         let mut meshes = Vec::with_capacity(scene.models.len());
         let mut warnings = Vec::new();
-        for spec in &scene.models {
+        for (i, spec) in scene.models.iter().enumerate() {
             let mesh = Mesh::load(&spec.path, &spec.material)?;
+            check_placed_range(&scene, i, &mesh)?;
             warnings.extend(mesh.warnings.iter().cloned());
             meshes.push(mesh);
         }
@@ -171,6 +172,45 @@ impl Loaded {
     pub fn from_path(path: &std::path::Path) -> Result<Loaded> {
         Loaded::new(Scene::load(path)?)
     }
+}
+
+/// An error naming `model[i]` when its placement (`scale`, `translate`)
+/// carries the mesh beyond the f32 range the fast renderer's world
+/// positions, normals and interpolants live in (every value then would be
+/// infinite and the model would silently vanish). Checked on the corners of
+/// the mesh's bounding box, which bound every placed vertex.
+fn check_placed_range(scene: &Scene, i: usize, mesh: &Mesh) -> Result<()> {
+    let Some(spec) = scene.models.get(i) else {
+        return Ok(());
+    };
+    let (lo, hi) = mesh.bounds();
+    if !(lo.is_finite() && hi.is_finite()) {
+        // No vertices: nothing is placed.
+        return Ok(());
+    }
+    let m = transform::world_from_model(spec, mesh);
+    let (lo, hi) = (lo.as_dvec3(), hi.as_dvec3());
+    let mut reach = 0.0f64;
+    for k in 0..8 {
+        let pick = |bit: usize, a: f64, b: f64| if k & bit == 0 { a } else { b };
+        let corner = DVec3::new(
+            pick(1, lo.x, hi.x),
+            pick(2, lo.y, hi.y),
+            pick(4, lo.z, hi.z),
+        );
+        reach = reach.max(m.transform_point3(corner).abs().max_element());
+    }
+    if reach <= f64::from(f32::MAX) {
+        return Ok(());
+    }
+    Err(crate::error::Error::SceneKey {
+        path: scene.source.clone(),
+        key: format!("model[{i}]"),
+        message: format!(
+            "placed by its `scale` and `translate`, the model reaches {reach:.2e}, beyond the \
+             f32 range (3.4e38) the renderer works in"
+        ),
+    })
 }
 
 /// The models placed in the world: independent of camera and image size.

@@ -391,6 +391,12 @@ fn mtl_cases() -> Vec<Case> {
 
 fn scene_cases() -> Vec<Case> {
     vec![
+        // Placed beyond f32: an error naming the model, not a blank image.
+        scene_case(
+            "model placed beyond f32",
+            "[[model]]\npath = \"m.obj\"\nscale = [3e38, 3e38, 3e38]\ntranslate = [3e38, 0, 0]\n",
+            "s.toml: `model[0]`: placed by its `scale` and `translate`, the model reaches 6.00e38",
+        ),
         // A model path that is a folder names the key, as a missing file does.
         Case {
             name: "model path is a folder",
