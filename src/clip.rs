@@ -16,6 +16,9 @@ use glam::DVec4;
 /// colour); linear in clip space.
 pub const ATTRS: usize = 6;
 
+/// The most vertices a clipped triangle can have: 3, and one more per plane.
+pub const MAX_POLYGON: usize = 9;
+
 /// How far outside the viewport, in pixels, the guard band lies.
 pub const GUARD_PX: f64 = 65536.0;
 
@@ -107,9 +110,17 @@ pub fn clip_triangle(
     if !crossing.iter().any(|&c| c) {
         return ClipOutcome::Inside;
     }
-    let mut scratch: Vec<ClipVertex> = Vec::with_capacity(9);
+    // A convex polygon cut by a plane gains at most one vertex: at most
+    // 3 + 6 here. On the stack, so that clipping allocates nothing.
+    let mut scratch = [tri[0]; MAX_POLYGON];
     for (plane, _) in crossing.iter().enumerate().filter(|(_, &c)| c) {
-        scratch.clear();
+        let mut len = 0usize;
+        let mut push = |v: ClipVertex| {
+            if let Some(slot) = scratch.get_mut(len) {
+                *slot = v;
+                len += 1;
+            }
+        };
         let n = out.len();
         for i in 0..n {
             let a = out[i];
@@ -117,7 +128,7 @@ pub fn clip_triangle(
             let da = volume.distances(a.clip)[plane];
             let db = volume.distances(b.clip)[plane];
             if da >= 0.0 {
-                scratch.push(a);
+                push(a);
             }
             if (da >= 0.0) != (db >= 0.0) {
                 // From the end nearer the plane (the inside one on a tie)
@@ -134,10 +145,11 @@ pub fn clip_triangle(
                 } else {
                     lerp(&inside, &outside, di / (di - dout))
                 };
-                scratch.push(cut);
+                push(cut);
             }
         }
-        std::mem::swap(out, &mut scratch);
+        out.clear();
+        out.extend_from_slice(&scratch[..len]);
         if out.len() < 3 {
             out.clear();
             return ClipOutcome::Rejected;

@@ -11,7 +11,9 @@ use glam::{DMat4, DVec3, DVec4, Vec3};
 use rayon::prelude::*;
 use wide::f32x4;
 
-use crate::clip::{clip_triangle, ClipOutcome, ClipVertex, ClipVolume, ATTRS, GUARD_PX};
+use crate::clip::{
+    clip_triangle, ClipOutcome, ClipVertex, ClipVolume, ATTRS, GUARD_PX, MAX_POLYGON,
+};
 use crate::error::{Result, Warning};
 use crate::frame::Frame;
 use crate::light::{
@@ -1352,13 +1354,13 @@ impl ChunkJob<'_> {
                     inv_w: 0.0,
                 },
                 [0.0f64; ATTRS],
-            ); 9];
+            ); MAX_POLYGON];
             for (o, v) in projected.iter_mut().zip(&polygon) {
                 let sv = project(v.clip, volume);
                 *o = (sv, v.attrs.map(|a| f64::from(a) * sv.inv_w));
             }
             let mut any = false;
-            for k in 1..polygon.len().min(9) - 1 {
+            for k in 1..polygon.len().min(MAX_POLYGON) - 1 {
                 let tri3 = [projected[0], projected[k], projected[k + 1]];
                 any |= self.push_triangle(
                     out,

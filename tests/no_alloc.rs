@@ -22,13 +22,23 @@ fn the_second_frame_allocates_nothing() {
     let obj = dir.path().join("ico.obj");
     std::fs::write(&obj, scanline::gen::icosphere_obj(4)).unwrap();
     let mut report = Vec::new();
-    for shading in Shading::ALL {
-        for samples in [1u32, 2] {
+    // The second camera is so close to the sphere that the near plane
+    // cuts its nearest triangles: clipping allocates nothing either.
+    let close = glam::Vec3::new(0.0, 0.0, 1.05);
+    for (shading, samples, eye) in Shading::ALL
+        .into_iter()
+        .flat_map(|m| [(m, 1u32, None), (m, 2, None), (m, 1, Some(close))])
+    {
+        {
             let mut loaded = Loaded::from_path(&obj).unwrap();
             loaded.scene.width = 320;
             loaded.scene.height = 240;
             loaded.scene.shading = shading;
             loaded.scene.samples = samples;
+            if let Some(eye) = eye {
+                loaded.scene.camera.eye = eye;
+                loaded.scene.camera.target = glam::Vec3::ZERO;
+            }
             let world = World::new(&loaded, World::needs_vertex_normals(shading));
             let mut renderer = Renderer::new(0);
             let mut frame = Frame::new(0, 0);
@@ -40,15 +50,19 @@ fn the_second_frame_allocates_nothing() {
                 stats = Some(renderer.render_into(&loaded.scene, &world, &options, &mut frame));
             });
             assert!(
-                stats.is_some_and(|s| s.drawn > 1000),
-                "{shading:?}: the frame drew something"
+                stats.is_some_and(|s| if eye.is_none() {
+                    s.drawn > 1000
+                } else {
+                    s.drawn > 100 && s.clipped > 0
+                }),
+                "{shading:?} {eye:?}: the frame drew something (and clipped, close up): {stats:?}"
             );
             assert_eq!(frame, first, "{shading:?}: the same frame again");
-            report.push((shading.name(), samples, info.count_total));
+            report.push((shading.name(), samples, eye.is_some(), info.count_total));
         }
     }
     assert!(
-        report.iter().all(|r| r.2 == 0),
-        "allocations in the second frame (mode, samples, count): {report:?}"
+        report.iter().all(|r| r.3 == 0),
+        "allocations in the second frame (mode, samples, close up, count): {report:?}"
     );
 }
