@@ -322,8 +322,11 @@ impl Setup {
         let h = self.rows.1.wrapping_sub(self.rows.0).unsigned_abs() + 1;
         // Conditional branches, not a jump table over the bounds' shapes
         // (whose indirect jump the shapes' mix mispredicts).
-        if w * h <= 4 {
-            self.tiny_mask_4(w, w * h)
+        if w * h == 1 {
+            // Most of a dense mesh's far triangles: one lane, not four.
+            self.tiny_mask_4::<1>(1, 1)
+        } else if w * h <= 4 {
+            self.tiny_mask_4::<4>(w, w * h)
         } else if !small {
             self.tiny_mask_64()
         } else if w <= 4 {
@@ -334,12 +337,12 @@ impl Setup {
     }
 
     /// [`Setup::tiny_mask`] for bounds `w` samples wide holding `n`
-    /// samples, at most four (most of a dense mesh's far triangles): each
-    /// edge's function in 64 bits at four lanes, lane `k` the sample
-    /// `(k % w, k / w)` of the bounds, or-ed so that a lane is inside where
-    /// no sign bit is set; lanes from `n` on are dropped.
+    /// samples, at most `N` (1 or 4; most of a dense mesh's far
+    /// triangles): each edge's function in 64 bits at `N` lanes, lane `k`
+    /// the sample `(k % w, k / w)` of the bounds, or-ed so that a lane is
+    /// inside where no sign bit is set; lanes from `n` on are dropped.
     #[inline(always)]
-    fn tiny_mask_4(&self, w: u32, n: u32) -> u32 {
+    fn tiny_mask_4<const N: usize>(&self, w: u32, n: u32) -> u32 {
         // Per width 1..=4: each lane's column and row (rows of 4 bits).
         const COL: [[i64; 4]; 4] = [[0, 0, 0, 0], [0, 1, 0, 1], [0, 1, 2, 0], [0, 1, 2, 3]];
         const ROW: [[i64; 4]; 4] = [[0, 1, 2, 3], [0, 0, 1, 1], [0, 0, 0, 1], [0, 0, 0, 0]];
@@ -348,7 +351,7 @@ impl Setup {
         let xx = SUBPX * i64::from(self.cols.0) + SUBPX / 2;
         let yy = SUBPX * i64::from(self.rows.0) + SUBPX / 2;
         let (x, y) = (self.x.map(i64::from), self.y.map(i64::from));
-        let mut lanes = [0i64; 4];
+        let mut lanes = [0i64; N];
         for (i, j) in [(0, 1), (1, 2), (2, 0)] {
             let (dx, dy) = (x[j] - x[i], y[j] - y[i]);
             let top_left = (dy < 0) | ((dy == 0) & (dx > 0));
@@ -388,10 +391,11 @@ impl Setup {
         }
         let stride = 4 * G as u32;
         let rows = (self.rows.1.wrapping_sub(self.rows.0).unsigned_abs() + 1).min(32 / stride);
-        // Every row a mask can hold, a fixed count (no branch on the
-        // bounds' height); rows past the bounds are masked off below.
+        // Four rows, a fixed count (no branch on the bounds' height), and
+        // the next four of a tall mask (rows of 4 bits) only when its
+        // bounds reach them; rows past the bounds are masked off below.
         let mut mask = 0u32;
-        for r in 0..32 / stride {
+        let mut row = |r: u32, lanes: &mut [[i32x4; G]; 3]| {
             let mut outside = 0u32;
             for (g, ((a, b), c)) in lanes[0].iter().zip(&lanes[1]).zip(&lanes[2]).enumerate() {
                 outside |= (*a | *b | *c).to_bitmask() << (4 * g);
@@ -402,6 +406,14 @@ impl Setup {
                 for l in lane.iter_mut() {
                     *l += step;
                 }
+            }
+        };
+        for r in 0..4 {
+            row(r, &mut lanes);
+        }
+        if rows > 4 {
+            for r in 4..32 / stride {
+                row(r, &mut lanes);
             }
         }
         let w = self.cols.1.wrapping_sub(self.cols.0).unsigned_abs() + 1;
