@@ -174,3 +174,126 @@ fn auto_culling_culled_an_inside_out_shell_beside_an_outward_one() {
     assert!(auto.frame == none.frame, "auto culling changed the image");
     assert_eq!(auto.fast_stats.culled, 0);
 }
+
+/// The contract's `I` (SCENE.md "Lighting") at the centre of pixel (i, j)
+/// of a `width x height` image from [`camera`]-like axes (looking down -Z,
+/// 90 degrees, eye at `eye`) on the plane 2 in front of the eye, normal
+/// +Z, lit by one unattenuated white point light at `eye + to_light`:
+/// worked out in f64 by ray and plane, independently of both renderers.
+fn expected_on_plane(
+    (width, height): (u32, u32),
+    (i, j): (u32, u32),
+    to_light: [f64; 3],
+    (ka, kd, ks, n): (f64, f64, f64, f64),
+) -> f64 {
+    let (w, aspect) = (2.0, f64::from(width) / f64::from(height));
+    let ndc_x = 2.0 * (f64::from(i) + 0.5) / f64::from(width) - 1.0;
+    let ndc_y = 1.0 - 2.0 * (f64::from(j) + 0.5) / f64::from(height);
+    // P - eye; N = +Z.
+    let p = [ndc_x * w * aspect, ndc_y * w, -w];
+    let unit = |v: [f64; 3]| {
+        let l = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+        [v[0] / l, v[1] / l, v[2] / l]
+    };
+    let l = unit([to_light[0] - p[0], to_light[1] - p[1], to_light[2] - p[2]]);
+    let v = unit([-p[0], -p[1], -p[2]]);
+    let n_dot_l = l[2];
+    let r = [-l[0], -l[1], 2.0 * n_dot_l - l[2]];
+    let r_dot_v = r[0] * v[0] + r[1] * v[1] + r[2] * v[2];
+    let specular = if n_dot_l > 0.0 {
+        ks * r_dot_v.max(0.0).powf(n)
+    } else {
+        0.0
+    };
+    f64::from(AMBIENT.x) * ka + kd * n_dot_l.max(0.0) + specular
+}
+
+/// One triangle with a vertex far off screen (`far`, 3e38 to the right
+/// of `left`): its visible part is the strip between y = -1 and y = 1 right
+/// of x = `left`, on the plane 2 in front of an eye at `eye`, lit from
+/// `eye + (0.5, 1, 0)`; rendered fast and by the reference in every mode.
+/// Every pixel must agree within 1, and where the strip shows, both must
+/// give the contract's value.
+fn assert_far_vertex_lit(eye: Vec3, left: f32, far: f32, what: &str) {
+    let (width, height) = (32, 24);
+    let m = material(0.5, 0.6, 0.3, 8.0);
+    let tri = [
+        Vec3::new(left, -1.0, -2.0),
+        Vec3::new(far, -1.0, -2.0),
+        Vec3::new(left, 1.0, -2.0),
+    ];
+    let to_light = Vec3::new(0.5, 1.0, 0.0);
+    for shading in [
+        Shading::Flat,
+        Shading::Faceted,
+        Shading::Gouraud,
+        Shading::Phong,
+    ] {
+        let mut s = scene(width, height);
+        s.shading = shading;
+        s.camera.eye = eye;
+        s.camera.target = eye + Vec3::NEG_Z;
+        s.lights = vec![point_light(eye + to_light, [1.0, 0.0, 0.0])];
+        let l = loaded(s, vec![lit(m, mesh(&obj(&[&tri])))]);
+        let fast = render_checked(&l);
+        let reference = scanline::reference::render_image(&l.scene, &l.meshes);
+        let mut strip = 0;
+        // Where x = `left` is on screen (plane depth 2, aspect 4/3).
+        let left_px = (f64::from(left - eye.x) / (2.0 * 4.0 / 3.0) + 1.0) / 2.0 * f64::from(width);
+        for j in 0..height {
+            for i in 0..width {
+                let o = ((j * width + i) * 3) as usize;
+                let (a, b) = (
+                    fast.frame.pixel(i, j),
+                    [0, 1, 2].map(|k| reference.rgb[o + k]),
+                );
+                let diff = (0..3).map(|k| a[k].abs_diff(b[k])).max().unwrap_or(0);
+                assert!(
+                    diff <= 1,
+                    "{what}, {shading:?}: pixel ({i}, {j}) fast {a:?}, reference {b:?}"
+                );
+                // Centres clear of the strip's edges (y = +-1 are rows 6
+                // and 18): P and N are those of the plane. Flat lights the
+                // centroid, far off; gouraud interpolates the colours of
+                // the corners.
+                let inside = f64::from(i) > left_px + 0.5 && (7..17).contains(&j);
+                if inside && matches!(shading, Shading::Faceted | Shading::Phong) {
+                    strip += 1;
+                    let want = expected_on_plane(
+                        (width, height),
+                        (i, j),
+                        to_light.as_dvec3().to_array(),
+                        (0.5, 0.6, 0.3, 8.0),
+                    );
+                    let got = reference.intensity[(j * width + i) as usize][0];
+                    assert!(
+                        (got - want).abs() < 1e-3,
+                        "{what}, {shading:?}: pixel ({i}, {j}) reference I = {got}, want {want}"
+                    );
+                    let fast_i = f64::from(fast.frame.pixel(i, j)[0]) / 255.0;
+                    assert!(
+                        (fast_i - want).abs() <= 1.0 / 255.0,
+                        "{what}, {shading:?}: pixel ({i}, {j}) fast {fast_i}, want {want}"
+                    );
+                }
+            }
+        }
+        assert!(
+            !matches!(shading, Shading::Faceted | Shading::Phong) || strip > 100,
+            "{what}: {strip}"
+        );
+    }
+}
+
+#[test]
+fn the_reference_lit_a_face_with_a_vertex_at_3e38_by_its_ambient_only() {
+    // SCENE.md: a huge triangle is drawn as exactly as a small one. The
+    // reference clamped a snapped coordinate to 2^47 pixels instead of
+    // clipping: the vertex at 3e38 moved on screen but kept its
+    // barycentrics, so the surface point of faceted and phong (a
+    // barycentric mix of the corners) landed ~1e24 to the right, and N.L
+    // there is 0: ambient only on every pixel, while the fast path was
+    // right.
+    assert_far_vertex_lit(Vec3::ZERO, -1.0, 3e38, "3e38");
+    assert_far_vertex_lit(Vec3::ZERO, -1.0, f32::MAX, "f32::MAX");
+}

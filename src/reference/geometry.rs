@@ -1,9 +1,10 @@
 //! Reference geometry, from SCENE.md "Placement" and "Camera and pixels"
 //! alone: `T * R * S * F`, normals by the inverse transpose, the look-at
-//! camera and its perspective, near/far clipping in homogeneous space, NDC
-//! to pixels and the snap to 1/256 pixel. Everything is f64 and written out
-//! by hand (no glam camera or rotation helpers), so that it shares no
-//! convention with the fast path by accident.
+//! camera and its perspective, clipping in homogeneous space (near, far and
+//! a wide band around the viewport), NDC to pixels and the snap to 1/256
+//! pixel. Everything is f64 and written out by hand (no glam camera or
+//! rotation helpers), so that it shares no convention with the fast path by
+//! accident.
 
 use glam::{DMat3, DVec3};
 
@@ -13,10 +14,27 @@ use crate::scene::{Camera, ModelSpec};
 /// Sub-pixel steps per pixel (SCENE.md "Coverage and depth": 1/256 pixel).
 pub const SUBPX: f64 = 256.0;
 
-/// Snapped coordinates are clamped to this many sub-pixel steps, so that
-/// scaled by 16 samples and multiplied in the edge functions they stay
-/// far inside i128. It is 2^47 pixels: no scene that fits in f32 and a
-/// sane near plane comes near it, and inside it the snap is exact.
+/// How far outside the viewport, in pixels, triangles are clipped
+/// (SCENE.md "Coverage and depth": a guard band wide enough that snapped
+/// coordinates cannot overflow). A vertex in f32 can lie ~1e38 pixels off
+/// screen, where no snapped integer can hold it; clipping there, in clip
+/// space, keeps each cut vertex's barycentrics true to where it is on
+/// right. 2^40 pixels is far beyond any viewport, yet a pixel coordinate
+/// there still has f64 steps of 2^-12 pixel, finer than the snap.
+///
+/// The limit is f64 itself: a cut point (and so the edge through it) is
+/// placed to about 1e-16 of the size of the edge's ends. With one end on
+/// or near the screen (a single far vertex) that is far below a pixel; an
+/// edge whose two ends both lie far off screen on opposite sides is placed
+/// only to about 1e-16 of their distance: from some 1e16 pixels out, not
+/// even to a pixel.
+pub const BAND_PX: f64 = (1u64 << 40) as f64;
+
+/// Snapped coordinates are clamped to this many sub-pixel steps (2^47
+/// pixels), so that scaled by 16 samples and multiplied in the edge
+/// functions they stay far inside i128. After clipping to [`BAND_PX`] no
+/// vertex comes near it; it is only a guard against a NaN or a bug, since
+/// a clamped vertex no longer matches its barycentrics.
 const SNAP_LIMIT: f64 = (1u64 << 55) as f64;
 
 /// `world_from_model = T * R * S * F` of one model, kept as its parts so
@@ -233,13 +251,26 @@ pub fn snap(px: f64) -> i64 {
     v.clamp(-SNAP_LIMIT, SNAP_LIMIT) as i64
 }
 
-/// Clips a triangle (in clip space) against `w >= near` and then
-/// `w <= far`, Sutherland-Hodgman style: a vertex on a plane is inside, and
-/// a crossing point is computed from the inside vertex towards the outside
-/// one. Returns the convex polygon in order (empty when nothing is left).
-pub fn clip_near_far(tri: [Clip; 3], near: f64, far: f64) -> Vec<Clip> {
+/// Clips a triangle (in clip space) against `w >= near`, then `w <= far`,
+/// then the band of [`BAND_PX`] pixels around the `width x height`
+/// viewport (`-BAND_PX <= px <= width + BAND_PX`, the same for `py`, each
+/// multiplied by `w > 0` so that it is a plane in clip space),
+/// Sutherland-Hodgman style: a vertex on a plane is inside, and a crossing
+/// point is computed from the inside vertex towards the outside one.
+/// Returns the convex polygon in order (empty when nothing is left).
+pub fn clip_to_view(tri: [Clip; 3], view: &View) -> Vec<Clip> {
+    let (near, far, band) = (view.near, view.far, BAND_PX);
+    let (half_w, half_h) = (view.width / 2.0, view.height / 2.0);
+    // `px * w = (x + w) * width / 2` and `py * w = (w - y) * height / 2`.
+    let planes: [&dyn Fn(Clip) -> f64; 6] = [
+        &|c: Clip| c.w - near,
+        &|c: Clip| far - c.w,
+        &|c: Clip| (c.x + c.w) * half_w + band * c.w,
+        &|c: Clip| (view.width + band) * c.w - (c.x + c.w) * half_w,
+        &|c: Clip| (c.w - c.y) * half_h + band * c.w,
+        &|c: Clip| (view.height + band) * c.w - (c.w - c.y) * half_h,
+    ];
     let mut poly: Vec<Clip> = tri.to_vec();
-    let planes: [&dyn Fn(Clip) -> f64; 2] = [&|c: Clip| c.w - near, &|c: Clip| far - c.w];
     for dist in planes {
         let n = poly.len();
         let mut out = Vec::with_capacity(n + 1);
@@ -333,15 +364,44 @@ mod tests {
 
     #[test]
     fn near_clipping_keeps_only_what_is_in_front() {
+        let v = View::new(&camera(), 200, 100);
         let c = |x: f64, w: f64| Clip {
             x,
             y: 0.0,
             w,
             bary: DVec3::ZERO,
         };
-        assert!(clip_near_far([c(0.0, -1.0), c(1.0, -2.0), c(0.0, 0.2)], 0.5, 10.0).is_empty());
-        let poly = clip_near_far([c(0.0, 0.0), c(1.0, 2.0), c(-1.0, 2.0)], 0.5, 10.0);
+        assert!(clip_to_view([c(0.0, -1.0), c(1.0, -2.0), c(0.0, 0.2)], &v).is_empty());
+        let poly = clip_to_view([c(0.0, 0.0), c(1.0, 2.0), c(-1.0, 2.0)], &v);
         assert_eq!(poly.len(), 4);
         assert!(poly.iter().all(|p| p.w >= 0.5 - 1e-15));
+    }
+
+    #[test]
+    fn a_vertex_far_off_screen_is_cut_at_the_band_with_true_barycentrics() {
+        // One vertex 1e38 pixels to the right: snapping it would overflow,
+        // and clamping it would move it on screen but not in barycentrics.
+        let v = View::new(&camera(), 200, 100);
+        let c = |x: f64, y: f64, bary: DVec3| Clip { x, y, w: 2.0, bary };
+        let tri = [
+            c(-1.0, -1.0, DVec3::X),
+            c(1e36, -1.0, DVec3::Y),
+            c(-1.0, 1.0, DVec3::Z),
+        ];
+        let poly = clip_to_view(tri, &v);
+        assert_eq!(poly.len(), 4);
+        for p in &poly {
+            let (px, py) = v.pixel_from_clip(*p);
+            assert!(px <= 200.0 + BAND_PX * (1.0 + 1e-12), "{px}");
+            assert!((-BAND_PX..=100.0 + BAND_PX).contains(&py));
+            assert!(snap(px).abs() < (1i64 << 50));
+            // The clip point is the barycentric mix of the corners.
+            let want = tri[0].x * p.bary.x + tri[1].x * p.bary.y + tri[2].x * p.bary.z;
+            assert!(
+                (want - p.x).abs() <= 1e-9 * p.x.abs().max(1.0),
+                "{want} {}",
+                p.x
+            );
+        }
     }
 }

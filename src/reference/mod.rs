@@ -9,11 +9,12 @@
 //! in [`geometry`], [`faces`] and [`shade`]; this file holds coverage,
 //! depth and the frame:
 //!
-//! - Coverage: for every sample and every triangle (of the near/far-clipped,
-//!   fan-split convex polygon) whose bounding box holds it, an exact-sign
-//!   edge test in i128 on the snapped positions, in a grid where samples
-//!   sit on integers (snapped 1/256 coordinates times `s`, sample centres
-//!   at `256 c + 128`), with the top-left rule.
+//! - Coverage: for every sample and every triangle (of the convex polygon
+//!   clipped to near, far and a band 2^40 pixels around the viewport, then
+//!   fan-split) whose bounding box holds it, an exact-sign edge test in
+//!   i128 on the snapped positions, in a grid where samples sit on
+//!   integers (snapped 1/256 coordinates times `s`, sample centres at
+//!   `256 c + 128`), with the top-left rule.
 //! - Depth: the view depth `w` where `1/w` is the plane through the snapped
 //!   vertices (SCENE.md: "depth and every interpolated value are planes
 //!   through the snapped positions"), evaluated in f64 from the exact edge
@@ -45,7 +46,7 @@ use rayon::prelude::*;
 use crate::mesh::Mesh;
 use crate::scene::{Cull, Scene, Shading};
 use faces::{build_faces, unit_or_zero, Face};
-use geometry::{clip_near_far, snap, View, SUBPX};
+use geometry::{clip_to_view, snap, View, SUBPX};
 use shade::{clamp01, sphere_hit, sphere_outline_margin, to_byte, Coefficients, Lighting};
 
 /// The reference's image and what it knows about every sample.
@@ -312,10 +313,10 @@ fn prepare<'a>(scene: &'a Scene, meshes: &[Mesh]) -> Prepared<'a> {
                     corner_colors,
                 });
 
-                // Step 2: clip against near and far, project and snap.
+                // Step 2: clip against near, far and the band, project and snap.
                 let bary = [DVec3::X, DVec3::Y, DVec3::Z];
                 let clip = [0, 1, 2].map(|k| view.clip_from_world(corners[k], bary[k]));
-                let polygon = clip_near_far(clip, view.near, view.far);
+                let polygon = clip_to_view(clip, &view);
                 let snapped: Vec<Projected> = polygon
                     .iter()
                     .map(|&c| {
