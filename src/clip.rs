@@ -10,7 +10,7 @@
 //! vertices that are far off screen. A plane that no vertex crosses is not
 //! applied, so a triangle on screen is never touched.
 
-use glam::DVec4;
+use glam::{DVec3, DVec4};
 
 /// Attributes carried through clipping (world position and normal, or a
 /// colour); linear in clip space.
@@ -29,6 +29,12 @@ pub struct ClipVertex {
     pub clip: DVec4,
     /// Attributes, interpolated linearly in clip space.
     pub attrs: [f32; ATTRS],
+    /// Faceted and phong: `P - eye` in f64 (zero otherwise), interpolated
+    /// alongside. `attrs[..3]` is the same rounded to f32, which overflows
+    /// for a corner more than `f32::MAX` from the eye, and whose f32
+    /// interpolation overflows between corners of opposite sign near
+    /// `f32::MAX`: where those are not finite, this is used instead.
+    pub from_eye: DVec3,
 }
 
 /// The clip volume of one frame.
@@ -83,6 +89,7 @@ fn lerp(a: &ClipVertex, b: &ClipVertex, t: f64) -> ClipVertex {
     ClipVertex {
         clip: a.clip + (b.clip - a.clip) * t,
         attrs,
+        from_eye: a.from_eye + (b.from_eye - a.from_eye) * t,
     }
 }
 
@@ -166,6 +173,7 @@ mod tests {
         ClipVertex {
             clip: DVec4::new(x, y, 0.0, w),
             attrs: [0.0; ATTRS],
+            from_eye: DVec3::ZERO,
         }
     }
 

@@ -766,8 +766,10 @@ pub fn corner_from_eye(model: &WorldModel, corner: usize, eye: DVec3) -> DVec3 {
 
 /// The attributes a shading mode carries through clipping for one corner:
 /// faceted and phong the corner's `P - eye` (rounded to f32; small near the
-/// eye, wherever the model is), phong also its normal, gouraud its clamped
-/// colours (front and back) lit at `P - eye` in f64.
+/// eye, wherever the model is; infinite beyond `f32::MAX`, where the setup
+/// takes the f64 value instead, see [`position_overflowed`]), phong also
+/// its normal, gouraud its clamped colours (front and back) lit at
+/// `P - eye` in f64.
 ///
 /// `side`: for gouraud, which side's colours to light (`None`: both; the
 /// other side's stay 0, for a triangle known to show only one side).
@@ -859,8 +861,39 @@ fn triangle_attrs(
             lit,
         );
         a[k] = raw.map(|x| f64::from(x) * sv[k].inv_w);
+        if position_overflowed(ctx.scene.shading, &raw) {
+            let from_eye = model.positions64[vi[k] as usize] - ctx.eye;
+            position_over_w_in_f64(&mut a[k], from_eye, sv[k].inv_w);
+        }
     }
     a
+}
+
+/// Whether a mode's first three attributes are `P - eye` (faceted and
+/// phong).
+fn carries_position(shading: Shading) -> bool {
+    matches!(shading, Shading::Faceted | Shading::Phong)
+}
+
+/// Whether `P - eye` as carried in f32 (`attrs[..3]`, faceted and phong)
+/// is not finite, though every corner is: a corner more than `f32::MAX`
+/// from the eye (on some axis), or an f32 interpolation between two
+/// corners that overflowed. Never true where the f32 values are finite,
+/// so every image made from those keeps its bytes.
+#[inline(always)]
+fn position_overflowed(shading: Shading, attrs: &[f32; ATTRS]) -> bool {
+    carries_position(shading)
+        && !(attrs[0].is_finite() & attrs[1].is_finite() & attrs[2].is_finite())
+}
+
+/// Where [`position_overflowed`]: `P - eye` over `w` from `from_eye`, the
+/// same point in f64.
+#[cold]
+#[inline(never)]
+fn position_over_w_in_f64(over_w: &mut [f64; ATTRS], from_eye: DVec3, inv_w: f64) {
+    for (o, p) in over_w[..3].iter_mut().zip(from_eye.to_array()) {
+        *o = p * inv_w;
+    }
 }
 
 /// How many attribute planes a mode needs.
@@ -1341,6 +1374,11 @@ impl ChunkJob<'_> {
             let cv = [0, 1, 2].map(|k| ClipVertex {
                 clip: *self.clip_from_world * model.positions64[vi[k] as usize].extend(1.0),
                 attrs: corner_attrs(ctx, model, tri.corners[k] as usize, tri.face, None, lit),
+                from_eye: if carries_position(ctx.scene.shading) {
+                    model.positions64[vi[k] as usize] - ctx.eye
+                } else {
+                    DVec3::ZERO
+                },
             });
             if clip_triangle(&cv, volume, &mut polygon) == ClipOutcome::Rejected {
                 st.rejected += 1;
@@ -1357,7 +1395,11 @@ impl ChunkJob<'_> {
             ); MAX_POLYGON];
             for (o, v) in projected.iter_mut().zip(&polygon) {
                 let sv = project(v.clip, volume);
-                *o = (sv, v.attrs.map(|a| f64::from(a) * sv.inv_w));
+                let mut over_w = v.attrs.map(|a| f64::from(a) * sv.inv_w);
+                if position_overflowed(ctx.scene.shading, &v.attrs) {
+                    position_over_w_in_f64(&mut over_w, v.from_eye, sv.inv_w);
+                }
+                *o = (sv, over_w);
             }
             let mut any = false;
             for k in 1..polygon.len().min(MAX_POLYGON) - 1 {

@@ -297,3 +297,60 @@ fn the_reference_lit_a_face_with_a_vertex_at_3e38_by_its_ambient_only() {
     assert_far_vertex_lit(Vec3::ZERO, -1.0, 3e38, "3e38");
     assert_far_vertex_lit(Vec3::ZERO, -1.0, f32::MAX, "f32::MAX");
 }
+
+#[test]
+fn a_corner_more_than_f32_max_from_the_eye_made_faceted_and_phong_nan() {
+    // The eye at y = -1e38 looks along +X at a triangle in the plane
+    // x = depth with two corners below the screen and one far above, at
+    // y = 3e38: 4e38 from the eye, which `P - eye` in f32 (what faceted
+    // and phong interpolate) cannot hold. Infinite there, the surface
+    // point came out NaN, lit by the ambient only. At depth 1e38 the far
+    // corner lies inside the guard band (the triangle is drawn as it is);
+    // at depth 1e34 beyond it (cut, and the f32 interpolation towards an
+    // infinite corner stays infinite). The reference, in f64, holds every
+    // point; the light at the eye lights the face nearly head-on.
+    for depth in [1e38f32, 1e34] {
+        let eye = Vec3::new(0.0, -1e38, 0.0);
+        let tri = [
+            Vec3::new(depth, -1e38 - 0.8 * depth, 1.2 * depth),
+            Vec3::new(depth, -1e38 - 0.8 * depth, -1.2 * depth),
+            Vec3::new(depth, 3e38, 0.0),
+        ];
+        for shading in [Shading::Faceted, Shading::Phong] {
+            let mut s = scene(32, 24);
+            s.shading = shading;
+            s.camera.eye = eye;
+            s.camera.target = eye + Vec3::X;
+            s.camera.far = 3e38;
+            s.camera.near = 1e-3 * depth;
+            s.lights = vec![point_light(eye, [1.0, 0.0, 0.0])];
+            let m = material(0.5, 0.6, 0.3, 8.0);
+            let l = loaded(s, vec![lit(m, mesh(&obj(&[&tri])))]);
+            let fast = render_checked(&l);
+            assert_eq!(fast.stats.clipped > 0, depth < 1e36, "depth {depth:e}");
+            let reference = scanline::reference::render_image(&l.scene, &l.meshes);
+            let mut lit_pixels = 0;
+            for j in 0..24 {
+                for i in 0..32 {
+                    let o = ((j * 32 + i) * 3) as usize;
+                    let (a, b) = (
+                        fast.frame.pixel(i, j),
+                        [0, 1, 2].map(|k| reference.rgb[o + k]),
+                    );
+                    let diff = (0..3).map(|k| a[k].abs_diff(b[k])).max().unwrap_or(0);
+                    assert!(
+                        diff <= 1,
+                        "depth {depth:e}, {shading:?}: pixel ({i}, {j}) fast {a:?}, reference {b:?}"
+                    );
+                    // Ambient alone is 0.1 (byte 26); head-on, N.L is
+                    // nearly 1.
+                    lit_pixels += usize::from(a[0] > 100);
+                }
+            }
+            assert!(
+                lit_pixels > 100,
+                "depth {depth:e}, {shading:?}: {lit_pixels} lit"
+            );
+        }
+    }
+}
