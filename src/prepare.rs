@@ -4,6 +4,8 @@
 //! `cull = "auto"` needs (SCENE.md "Normals" and "Exactness of every
 //! shortcut").
 
+use std::collections::BTreeSet;
+
 use glam::{DMat3, DMat4, DVec3, Vec3};
 use rustc_hash::FxHashMap as HashMap;
 
@@ -330,8 +332,16 @@ fn in_or_on(p: DVec3, a: DVec3, b: DVec3, c: DVec3, n: DVec3) -> bool {
 /// triangle, every remaining vertex against every candidate ear), each
 /// `turn` evaluated as written; only fewer of them are evaluated: the fan
 /// is usually proven empty from the angles around vertex 0 in linear time
-/// (`fan_provably_empty`), and ear clipping remembers what it learnt
-/// (O(n^2) in all, not O(n^3)).
+/// (`fan_provably_empty`); otherwise the vertices go into a `VertexTree`,
+/// whose searches pass over the boxes of vertices that no rounding can put
+/// in or on the triangle. Ear clipping remembers what it learnt about each
+/// corner (a blocked corner's search resumes after its blocker once that
+/// is cut) and keeps the unknown corners, the ears and the convex corners
+/// in index order, so a step costs a few searches, not a walk round the
+/// polygon. A large convex or smooth polygon (say one the fan would do but
+/// for rounding) costs about n log n; the worst case, many vertices near
+/// the candidate ears (a comb), stays O(n^2) tests: between changes of a
+/// corner's neighbours each vertex is tested against it at most once.
 pub fn triangulate(pts: &[DVec3], n: DVec3) -> Vec<[u32; 3]> {
     let count = pts.len();
     let Ok(count32) = u32::try_from(count) else {
@@ -344,24 +354,23 @@ pub fn triangulate(pts: &[DVec3], n: DVec3) -> Vec<[u32; 3]> {
         return vec![[0, 1, 2]];
     }
     let fan_turns = (1..count - 1).all(|k| turn(pts[0], pts[k], pts[k + 1], n) > 0.0);
+    let mut tree = None;
     let fan_ok = fan_turns
-        && (fan_provably_empty(pts, n)
-            || (1..count - 1).all(|k| {
-                let (a, b, c) = (pts[0], pts[k], pts[k + 1]);
-                (1..count)
-                    .filter(|&j| j != k && j != k + 1)
-                    .all(|j| !in_or_on(pts[j], a, b, c, n))
-            }));
+        && (fan_provably_empty(pts, n) || {
+            let tree = tree.insert(VertexTree::new(pts));
+            (1..count - 1).all(|k| tree.find(pts, [0, k, k + 1], 0, n).is_none())
+        });
     if fan_ok {
         return (1..count32 - 1).map(|k| [0, k, k + 1]).collect();
     }
-    ear_clip(pts, n)
+    ear_clip(pts, n, tree.unwrap_or_else(|| VertexTree::new(pts)))
 }
 
 /// Whether no vertex j (other than 0, k, k+1) can lie in or on fan triangle
 /// (0, k, k+1) by [`in_or_on`] as evaluated in f64, for any k, given that
 /// every fan triangle turns the polygon's way. `false` means "not proven":
-/// the caller then runs the plain O(n^2) test.
+/// the caller then tests the fan triangles against the vertices, through a
+/// [`VertexTree`].
 ///
 /// With `q_j = P_j - P_0` projected on the polygon's plane and `w_k` the
 /// angle from `q_k` to `q_{k+1}`: if every `w_k` is in (0, pi) and they sum
@@ -416,16 +425,227 @@ fn fan_provably_empty(pts: &[DVec3], n: DVec3) -> bool {
     total < std::f64::consts::TAU - margin
 }
 
+/// The most that [`turn`]`(a, b, p, n)`, rounded as it is evaluated, can
+/// be for any `p` in the box `lo..=hi` (NaN if that is unknown). Every
+/// step of [`turn`] (`w = p - a`, `u x w`, the dot product with `n`, in
+/// glam's order of operations) is a sum, difference or product of two
+/// values, and rounding to nearest is monotonic, so with one argument fixed
+/// or each in a range, the step's least and most are those at the ends of
+/// the ranges: interval arithmetic in the same rounding bounds what [`turn`]
+/// computes for every `p` in the box, with no error analysis. A NaN at any
+/// step reaches the result, and a `p` for which [`turn`] is NaN is in or on
+/// nothing.
+fn turn_upper(a: DVec3, b: DVec3, lo: DVec3, hi: DVec3, n: DVec3) -> f64 {
+    let u = b - a;
+    let (wl, wh) = (lo - a, hi - a);
+    // `s * w` for `w` in `l..=h`, as (least, most).
+    let times = |s: f64, l: f64, h: f64| {
+        if s >= 0.0 {
+            (s * l, s * h)
+        } else {
+            (s * h, s * l)
+        }
+    };
+    let minus = |(al, ah): (f64, f64), (bl, bh): (f64, f64)| (al - bh, ah - bl);
+    // `u x w` as glam forms it: (u.y w.z - w.y u.z, u.z w.x - w.z u.x,
+    // u.x w.y - w.x u.y).
+    let cx = minus(times(u.y, wl.z, wh.z), times(u.z, wl.y, wh.y));
+    let cy = minus(times(u.z, wl.x, wh.x), times(u.x, wl.z, wh.z));
+    let cz = minus(times(u.x, wl.y, wh.y), times(u.y, wl.x, wh.x));
+    // The most of `c * s` for `c` in `(l, h)`.
+    let most = |(l, h): (f64, f64), s: f64| if s >= 0.0 { h * s } else { l * s };
+    most(cx, n.x) + most(cy, n.y) + most(cz, n.z)
+}
+
+/// A polygon's vertices in a k-d tree of boxes, for "the first remaining
+/// vertex, in the tree's order, that lies in or on this triangle" without
+/// testing every one. The vertices are put in an order (`order`) in which
+/// every node holds a run: each node splits its run at the median of its
+/// box's widest coordinate. A search visits the nodes depth first, the
+/// first child first, so it meets the vertices in that order; it passes
+/// over a box when [`turn_upper`] shows that one of the triangle's three
+/// edge tests is negative for every point in it, and tests the others
+/// exactly, by [`in_or_on`]. A search can start from any place in the
+/// order: one that resumes after a blocker that has since been cut tests no
+/// vertex again.
+struct VertexTree {
+    /// Vertex indices; each node's are a contiguous run of them.
+    order: Vec<u32>,
+    /// Per vertex, its place in `order`.
+    place: Vec<u32>,
+    /// The nodes, the root first, each node's first child just after it.
+    nodes: Vec<Node>,
+    /// Per vertex, whether it is still in the polygon.
+    live: Vec<bool>,
+    /// The nodes still to visit, kept between searches.
+    stack: Vec<u32>,
+}
+
+/// One box of [`VertexTree`].
+#[derive(Debug, Clone, Copy)]
+struct Node {
+    /// The least coordinates of its vertices (NaN ones left out).
+    lo: DVec3,
+    /// The greatest.
+    hi: DVec3,
+    /// Its vertices: `order[start..end]`.
+    start: u32,
+    /// See `start`.
+    end: u32,
+    /// Its second child; 0 for a leaf.
+    right: u32,
+    /// How many of its vertices are still in the polygon.
+    live: u32,
+}
+
+impl VertexTree {
+    /// Vertices at most in a leaf.
+    const LEAF: usize = 8;
+
+    /// The tree of `pts` (at most `u32::MAX` of them), every one in the
+    /// polygon.
+    fn new(pts: &[DVec3]) -> Self {
+        let count = pts.len();
+        let index = |i: usize| u32::try_from(i).unwrap_or(u32::MAX);
+        let mut tree = VertexTree {
+            order: (0..count).map(index).collect(),
+            place: vec![0; count],
+            nodes: Vec::with_capacity(2 * count / Self::LEAF + 1),
+            live: vec![true; count],
+            stack: Vec::new(),
+        };
+        tree.build(pts, 0, count);
+        for (k, &i) in tree.order.iter().enumerate() {
+            tree.place[i as usize] = index(k);
+        }
+        tree
+    }
+
+    /// Adds the node of `order[start..end]` and those below it; returns
+    /// its index.
+    fn build(&mut self, pts: &[DVec3], start: usize, end: usize) -> u32 {
+        let index = u32::try_from(self.nodes.len()).unwrap_or(u32::MAX);
+        // `f64::min` and `max` pass over NaN (glam's `DVec3::min` would
+        // not: a NaN would drop the coordinates before it).
+        let (mut lo, mut hi) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
+        for &i in &self.order[start..end] {
+            let p = pts[i as usize];
+            lo = DVec3::new(lo.x.min(p.x), lo.y.min(p.y), lo.z.min(p.z));
+            hi = DVec3::new(hi.x.max(p.x), hi.y.max(p.y), hi.z.max(p.z));
+        }
+        let span = |i: usize| u32::try_from(i).unwrap_or(u32::MAX);
+        self.nodes.push(Node {
+            lo,
+            hi,
+            start: span(start),
+            end: span(end),
+            right: 0,
+            live: span(end - start),
+        });
+        if end - start <= Self::LEAF {
+            return index;
+        }
+        let size = hi - lo;
+        let axis = if size.x >= size.y && size.x >= size.z {
+            0
+        } else if size.y >= size.z {
+            1
+        } else {
+            2
+        };
+        let mid = start + (end - start) / 2;
+        self.order[start..end].select_nth_unstable_by(mid - start, |&i, &j| {
+            pts[i as usize][axis].total_cmp(&pts[j as usize][axis])
+        });
+        self.build(pts, start, mid);
+        let right = self.build(pts, mid, end);
+        self.nodes[index as usize].right = right;
+        index
+    }
+
+    /// Takes vertex `j` out of the polygon.
+    fn remove(&mut self, j: usize) {
+        if !std::mem::replace(&mut self.live[j], false) {
+            return;
+        }
+        let place = self.place[j];
+        let mut index = 0;
+        loop {
+            let node = &mut self.nodes[index];
+            node.live -= 1;
+            if node.right == 0 {
+                break;
+            }
+            let right = node.right as usize;
+            index = if place < self.nodes[right].start {
+                index + 1
+            } else {
+                right
+            };
+        }
+    }
+
+    /// The first vertex from place `from` of the order on, still in the
+    /// polygon and other than the three corners, that lies in or on
+    /// triangle `corners` (by [`in_or_on`]), if there is one.
+    fn find(&mut self, pts: &[DVec3], corners: [usize; 3], from: usize, n: DVec3) -> Option<usize> {
+        let [a, b, c] = corners.map(|i| pts[i]);
+        // Boxes are passed over only with finite inputs, which keeps the
+        // reasoning of `turn_upper` about plain numbers.
+        let prune = a.is_finite() && b.is_finite() && c.is_finite() && n.is_finite();
+        self.stack.clear();
+        self.stack.push(0);
+        while let Some(index) = self.stack.pop() {
+            #[cfg(test)]
+            tests::NODE_VISITS.with(|visits| visits.set(visits.get() + 1));
+            let node = self.nodes[index as usize];
+            if node.live == 0 || node.end as usize <= from {
+                continue;
+            }
+            let (lo, hi) = (node.lo, node.hi);
+            if prune
+                && lo.is_finite()
+                && hi.is_finite()
+                && (turn_upper(a, b, lo, hi, n) < 0.0
+                    || turn_upper(b, c, lo, hi, n) < 0.0
+                    || turn_upper(c, a, lo, hi, n) < 0.0)
+            {
+                continue;
+            }
+            if node.right == 0 {
+                let run = from.max(node.start as usize)..node.end as usize;
+                let found = self.order[run].iter().map(|&j| j as usize).find(|&j| {
+                    self.live[j] && !corners.contains(&j) && in_or_on(pts[j], a, b, c, n)
+                });
+                if found.is_some() {
+                    return found;
+                }
+            } else {
+                // The first child is visited first: the tree's order.
+                self.stack.extend([node.right, index + 1]);
+            }
+        }
+        None
+    }
+
+    /// The place in the order just after vertex `j`'s.
+    fn after(&self, j: usize) -> usize {
+        self.place[j] as usize + 1
+    }
+}
+
 /// What ear clipping knows about a corner while its neighbours stay the
 /// same: the remaining vertices only ever shrink, so a reflex corner stays
 /// reflex, an ear stays an ear, and a corner blocked by a vertex stays
-/// blocked until that vertex is cut (the vertices before it, in index
-/// order, were tested and need not be again).
+/// blocked until that vertex is cut (the vertices before it, in the order
+/// of [`VertexTree`], were tested and need not be again).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Corner {
-    /// Not tested since its neighbours last changed.
-    Unknown,
-    /// Does not turn the polygon's way.
+    /// Not judged since its neighbours last changed (0), or since its
+    /// blocker was cut: no remaining vertex before this place in the order
+    /// of [`VertexTree`] blocks it.
+    Unknown(usize),
+    /// Does not turn the polygon's way (or is cut).
     Reflex,
     /// Turns the polygon's way; this vertex lies in or on its triangle.
     Blocked(usize),
@@ -436,67 +656,130 @@ enum Corner {
 /// Ear clipping in vertex order (see [`triangulate`]): the corners form a
 /// ring in index order, and each step cuts the first ear from the lowest
 /// remaining index, else the first convex corner, else the first corner.
-fn ear_clip(pts: &[DVec3], n: DVec3) -> Vec<[u32; 3]> {
+///
+/// Each corner's state is kept: a cut corner's two neighbours become
+/// unknown again, and so does every corner that the cut vertex blocked
+/// (its search to resume after that vertex). The unknown corners, the ears
+/// and the blocked (convex) corners are kept in ordered sets: a step judges
+/// the unknown corners below the first ear (all of them if there is no
+/// ear), and then the first ear is at hand, else the first convex corner.
+/// A corner's state is a fact about the polygon that remains, so judging
+/// it at any time gives the same answer as the walk from the first corner
+/// that the plain version makes each step.
+fn ear_clip(pts: &[DVec3], n: DVec3, tree: VertexTree) -> Vec<[u32; 3]> {
     let count = pts.len();
-    let mut next: Vec<usize> = (0..count).map(|i| (i + 1) % count).collect();
-    let mut prev: Vec<usize> = (0..count).map(|i| (i + count - 1) % count).collect();
-    let mut removed = vec![false; count];
-    let mut corners = vec![Corner::Unknown; count];
+    let mut clip = Clipper {
+        pts,
+        n,
+        tree,
+        next: (0..count).map(|i| (i + 1) % count).collect(),
+        prev: (0..count).map(|i| (i + count - 1) % count).collect(),
+        corners: vec![Corner::Unknown(0); count],
+        unknown: (0..count).collect(),
+        ears: BTreeSet::new(),
+        convex: BTreeSet::new(),
+        blocked_by: vec![Vec::new(); count],
+    };
     // The first remaining vertex in index order.
     let mut head = 0;
     let mut out = Vec::with_capacity(count - 2);
     // Indices below `count`, which [`triangulate`] checked fits in u32.
     let tri =
         |a: usize, b: usize, c: usize| [a, b, c].map(|i| u32::try_from(i).unwrap_or(u32::MAX));
-    for left in (4..=count).rev() {
-        let mut first_convex = None;
-        let mut ear = None;
-        let mut v = head;
-        for _ in 0..left {
-            let (a, c) = (prev[v], next[v]);
-            let (pa, pv, pc) = (pts[a], pts[v], pts[c]);
-            // The first vertex from `from` on that blocks corner v.
-            let blocker = |from: usize| {
-                (from..count).find(|&j| {
-                    !removed[j] && j != a && j != v && j != c && in_or_on(pts[j], pa, pv, pc, n)
-                })
-            };
-            let state = match corners[v] {
-                Corner::Unknown if turn(pa, pv, pc, n) > 0.0 => {
-                    blocker(0).map_or(Corner::Ear, Corner::Blocked)
-                }
-                Corner::Unknown => Corner::Reflex,
-                Corner::Blocked(j) if removed[j] => {
-                    blocker(j + 1).map_or(Corner::Ear, Corner::Blocked)
-                }
-                known => known,
-            };
-            corners[v] = state;
-            match state {
-                Corner::Ear => {
-                    ear = Some(v);
-                    break;
-                }
-                Corner::Blocked(_) if first_convex.is_none() => first_convex = Some(v),
-                _ => {}
+    for _ in 3..count {
+        let cut = loop {
+            let ear = clip.ears.first().copied();
+            match clip.unknown.first().copied() {
+                Some(u) if ear.is_none_or(|e| u < e) => clip.judge(u),
+                _ => break ear.or(clip.convex.first().copied()).unwrap_or(head),
             }
-            v = next[v];
-        }
-        let cut = ear.or(first_convex).unwrap_or(head);
-        let (a, c) = (prev[cut], next[cut]);
+        };
+        let (a, c) = (clip.prev[cut], clip.next[cut]);
         out.push(tri(a, cut, c));
-        removed[cut] = true;
-        next[a] = c;
-        prev[c] = a;
-        corners[a] = Corner::Unknown;
-        corners[c] = Corner::Unknown;
+        clip.set(cut, Corner::Reflex);
+        clip.tree.remove(cut);
+        clip.next[a] = c;
+        clip.prev[c] = a;
         if cut == head {
             head = c;
         }
+        clip.set(a, Corner::Unknown(0));
+        clip.set(c, Corner::Unknown(0));
+        for v in std::mem::take(&mut clip.blocked_by[cut]) {
+            if clip.tree.live[v] && clip.corners[v] == Corner::Blocked(cut) {
+                let from = clip.tree.after(cut);
+                clip.set(v, Corner::Unknown(from));
+            }
+        }
     }
-    let (b, c) = (next[head], next[next[head]]);
+    let (b, c) = (clip.next[head], clip.next[clip.next[head]]);
     out.push(tri(head, b, c));
     out
+}
+
+/// The state of [`ear_clip`].
+struct Clipper<'a> {
+    /// The polygon's vertices.
+    pts: &'a [DVec3],
+    /// Its normal.
+    n: DVec3,
+    /// The remaining vertices.
+    tree: VertexTree,
+    /// The ring of remaining corners, in index order.
+    next: Vec<usize>,
+    /// See `next`.
+    prev: Vec<usize>,
+    /// Every remaining corner's state, as of its current neighbours.
+    corners: Vec<Corner>,
+    /// The corners whose state is unknown.
+    unknown: BTreeSet<usize>,
+    /// The corners that are ears.
+    ears: BTreeSet<usize>,
+    /// The corners that are blocked.
+    convex: BTreeSet<usize>,
+    /// Per vertex, the corners found blocked by it (some since judged
+    /// again: their state says whether they still are).
+    blocked_by: Vec<Vec<usize>>,
+}
+
+impl Clipper<'_> {
+    /// Records `state` as corner `v`'s.
+    fn set(&mut self, v: usize, state: Corner) {
+        match self.corners[v] {
+            Corner::Unknown(_) => self.unknown.remove(&v),
+            Corner::Ear => self.ears.remove(&v),
+            Corner::Blocked(_) => self.convex.remove(&v),
+            Corner::Reflex => false,
+        };
+        match state {
+            Corner::Unknown(_) => self.unknown.insert(v),
+            Corner::Ear => self.ears.insert(v),
+            Corner::Blocked(j) => {
+                self.blocked_by[j].push(v);
+                self.convex.insert(v)
+            }
+            Corner::Reflex => false,
+        };
+        self.corners[v] = state;
+    }
+
+    /// Judges corner `v` with its current neighbours and the remaining
+    /// vertices.
+    fn judge(&mut self, v: usize) {
+        let (a, c) = (self.prev[v], self.next[v]);
+        let from = match self.corners[v] {
+            Corner::Unknown(from) => from,
+            _ => 0,
+        };
+        let state = if turn(self.pts[a], self.pts[v], self.pts[c], self.n) > 0.0 {
+            self.tree
+                .find(self.pts, [a, v, c], from, self.n)
+                .map_or(Corner::Ear, Corner::Blocked)
+        } else {
+            Corner::Reflex
+        };
+        self.set(v, state);
+    }
 }
 
 /// A position's bit pattern, so that vertices at the same place weld.
@@ -771,6 +1054,8 @@ pub(crate) mod tests {
     thread_local! {
         /// How many times this thread has called [`in_or_on`].
         pub(super) static IN_OR_ON_CALLS: std::cell::Cell<u64> = const { std::cell::Cell::new(0) };
+        /// How many nodes of a [`VertexTree`] this thread has visited.
+        pub(super) static NODE_VISITS: std::cell::Cell<u64> = const { std::cell::Cell::new(0) };
     }
 
     /// `triangulate(pts, n)` and the number of [`in_or_on`] tests it ran.
@@ -778,6 +1063,15 @@ pub(crate) mod tests {
         let before = IN_OR_ON_CALLS.with(std::cell::Cell::get);
         let tris = triangulate(pts, n);
         (tris, IN_OR_ON_CALLS.with(std::cell::Cell::get) - before)
+    }
+
+    /// `triangulate(pts, n)` and its steps: [`in_or_on`] tests and
+    /// [`VertexTree`] nodes visited.
+    fn stepped(pts: &[DVec3], n: DVec3) -> (Vec<[u32; 3]>, u64) {
+        let visits = || NODE_VISITS.with(std::cell::Cell::get);
+        let before = visits();
+        let (tris, tests) = counted(pts, n);
+        (tris, tests + visits() - before)
     }
 
     /// The triangulation as it was written before it was made fast (every
@@ -1432,6 +1726,83 @@ pub(crate) mod tests {
         assert_eq!(tests, 0);
     }
 
+    /// `n` points evenly on the unit circle about `centre`, rounded to f32
+    /// as an OBJ file's are.
+    fn circle_f32(n: usize, centre: DVec3) -> Vec<DVec3> {
+        circle(n, 1.0, 0.0, centre)
+            .into_iter()
+            .map(|p| p.as_vec3().as_dvec3())
+            .collect()
+    }
+
+    /// Checks that `tris` triangulate the planar polygon `pts` (normal
+    /// +Z): n - 2 triangles, each turning +Z, every vertex used, covering
+    /// the shoelace area.
+    fn check_triangulation(pts: &[DVec3], tris: &[[u32; 3]]) {
+        assert_eq!(tris.len(), pts.len() - 2);
+        let mut used = vec![false; pts.len()];
+        for t in tris {
+            t.iter().for_each(|&k| used[k as usize] = true);
+        }
+        assert!(used.iter().all(|&u| u), "a vertex is in no triangle");
+        let shoelace = face_normal(pts).z / 2.0;
+        let area = check_cover(pts, tris);
+        assert!(
+            (area - shoelace).abs() < 1e-9 * shoelace,
+            "{area} vs {shoelace}"
+        );
+    }
+
+    /// The sweep's finding: a circle of 50 000 vertices as an OBJ file
+    /// holds it (f32) has corners that rounding made reflex (2 and 49 997),
+    /// so it is ear clipped; that took 2 n^2 tests (8.8 s to render), now
+    /// about n log n steps.
+    #[test]
+    fn a_50000_vertex_circle_rounded_to_f32_is_ear_clipped_in_n_log_n_steps() {
+        let pts = circle_f32(50_000, DVec3::ZERO);
+        let n = face_normal(&pts);
+        assert!(
+            turn(pts[1], pts[2], pts[3], n) <= 0.0,
+            "not the polygon of the finding"
+        );
+        let (tris, steps) = stepped(&pts, n);
+        check_triangulation(&pts, &tris);
+        assert!(
+            tris.iter().any(|t| t[0] != 0),
+            "the fan would be wrong here"
+        );
+        let m = pts.len() as u64;
+        assert!(steps <= 20 * m * 16, "{steps} steps for {m} vertices");
+    }
+
+    /// The same kind of polygon, small enough for the plain tests: a circle
+    /// 1000 from the origin, jagged by f32 rounding.
+    #[test]
+    fn a_circle_jagged_by_f32_rounding_cuts_the_plain_ears_in_n_log_n_steps() {
+        let pts = circle_f32(3000, DVec3::new(1000.0, 0.0, 0.0));
+        let n = face_normal(&pts);
+        let (tris, steps) = stepped(&pts, n);
+        assert_eq!(tris, plain_triangulate(&pts, n));
+        check_triangulation(&pts, &tris);
+        let m = pts.len() as u64;
+        assert!(steps <= 20 * m * 12, "{steps} steps for {m} vertices");
+    }
+
+    /// A convex polygon that `fan_provably_empty` gives up on (its scale,
+    /// 1e150, is beyond its error bounds): the fan is checked through the
+    /// tree, not against every vertex (20 000^2 tests).
+    #[test]
+    fn a_huge_fan_that_the_angles_cannot_prove_is_checked_in_n_log_n_steps() {
+        let pts = circle(20_000, 1e150, 0.0, DVec3::ZERO);
+        let n = face_normal(&pts);
+        assert!(!fan_provably_empty(&pts, n));
+        let (tris, steps) = stepped(&pts, n);
+        let fan: Vec<[u32; 3]> = (1..19_999).map(|k| [0, k, k + 1]).collect();
+        assert_eq!(tris, fan);
+        let m = pts.len() as u64;
+        assert!(steps <= 20 * m * 15, "{steps} steps for {m} vertices");
+    }
+
     #[test]
     fn ear_clipping_a_band_is_quadratic_and_cuts_the_same_ears() {
         let pts = band(300);
@@ -1640,6 +2011,169 @@ pub(crate) mod tests {
         }
         // Both paths are exercised.
         assert!(fans > 1000 && fans < 5000, "{fans} fans");
+    }
+
+    /// Polygons larger than [`polygons`] makes, where [`VertexTree`] is
+    /// deep, of the kinds hard for it: jagged by rounding, combs and bands
+    /// (many blocked corners), random radii, spirals, collinear runs with
+    /// repeated vertices, soups, bent out of their plane, fans that only
+    /// the tree can check (scales of 1e150 and 1e-150), NaN and infinite
+    /// vertices; each also turned in space and moved.
+    fn large_polygons() -> Vec<(String, Vec<DVec3>)> {
+        let mut rng = Rng(0x2545_f491_4f6c_dd1d);
+        let mut out = vec![
+            (
+                "f32 circle at 10".to_string(),
+                circle_f32(1500, DVec3::X * 10.0),
+            ),
+            (
+                "f32 circle at 1000".to_string(),
+                circle_f32(1500, DVec3::X * 1000.0),
+            ),
+            ("band".to_string(), band(200)),
+            (
+                "fan at 1e150".to_string(),
+                circle(1500, 1e150, 0.3, DVec3::ZERO),
+            ),
+            (
+                "fan at 1e-150".to_string(),
+                circle(1500, 1e-150, 0.3, DVec3::ZERO),
+            ),
+        ];
+        let mut comb = Vec::new();
+        for t in 0..100 {
+            let x = 2.0 * f64::from(t);
+            comb.extend([
+                d(x, 1.0),
+                d(x + 1.0, 1.0),
+                d(x + 1.0, 10.0),
+                d(x + 2.0, 10.0),
+            ]);
+        }
+        comb.extend([d(200.0, 0.0), d(0.0, 0.0)]);
+        out.push(("comb".to_string(), comb.clone()));
+        comb.reverse();
+        out.push(("comb reversed".to_string(), comb));
+        let star = (0..1000)
+            .map(|i| {
+                let a = std::f64::consts::TAU * f64::from(i) / 1000.0;
+                let r = 0.2 + rng.next();
+                d(r * a.cos(), r * a.sin())
+            })
+            .collect();
+        out.push(("star".to_string(), star));
+        let spiral = (0..1000)
+            .map(|i| {
+                let t = f64::from(i) / 1000.0;
+                let a = t * 2.3 * std::f64::consts::TAU;
+                d((0.3 + t) * a.cos(), (0.3 + t) * a.sin())
+            })
+            .collect();
+        out.push(("spiral".to_string(), spiral));
+        let side = |i: usize| i as f64 / 300.0;
+        let mut rect: Vec<DVec3> = (0..300).map(|i| d(side(i), 0.0)).collect();
+        rect.extend((0..300).map(|i| d(1.0, side(i))));
+        rect.extend((0..300).map(|i| d(1.0 - side(i), 1.0)));
+        rect.extend((0..300).map(|i| d(0.0, 1.0 - side(i))));
+        for _ in 0..20 {
+            let i = rng.below(rect.len());
+            rect.insert(i, rect[i]);
+        }
+        out.push(("collinear sides, repeats".to_string(), rect));
+        let soup = (0..500).map(|_| d(rng.next(), rng.next())).collect();
+        out.push(("soup".to_string(), soup));
+        let bent = circle(1500, 1.0, 0.0, DVec3::ZERO)
+            .into_iter()
+            .map(|p| p + DVec3::Z * 0.3 * (rng.next() - 0.5))
+            .collect();
+        out.push(("bent".to_string(), bent));
+        let mut odd = circle(800, 1.0, 0.0, DVec3::ZERO);
+        odd[5] = DVec3::NAN;
+        odd[300].x = f64::NAN;
+        odd[500] = DVec3::new(f64::INFINITY, 0.0, 0.0);
+        odd[700].y = f64::NEG_INFINITY;
+        out.push(("NaN and infinite vertices".to_string(), odd));
+        let turn_by = glam::DQuat::from_euler(glam::EulerRot::XYZ, 0.3, 1.1, 2.0);
+        let turned: Vec<_> = out
+            .iter()
+            .map(|(name, pts)| {
+                let moved = pts.iter().map(|&p| turn_by * p + DVec3::splat(1e6));
+                (format!("{name}, turned"), moved.collect())
+            })
+            .collect();
+        out.extend(turned);
+        out
+    }
+
+    #[test]
+    fn large_polygons_triangulate_as_the_plain_tests_do() {
+        let mut ears = 0;
+        for (name, pts) in large_polygons() {
+            let newell = face_normal(&pts);
+            for n in [newell, -newell, newell * 1e-200] {
+                let want = plain_triangulate(&pts, n);
+                ears += usize::from(want.iter().any(|t| t[0] != 0));
+                assert_eq!(triangulate(&pts, n), want, "{name}, n = {n}");
+            }
+        }
+        assert!(ears > 20, "{ears} ear clipped");
+    }
+
+    /// [`turn_upper`] bounds [`turn`] as evaluated at every point of a box
+    /// (its corners, points just inside them and random ones), for edges
+    /// and boxes at every scale, boxes across the edge's line by a rounding
+    /// error or less, and normals with zero components; it is the turn
+    /// itself at a box of one point.
+    #[test]
+    fn turn_upper_bounds_turn_over_a_box() {
+        let mut rng = Rng(0x0123_4567_89ab_cdef);
+        let (mut pruned, mut kept) = (0, 0);
+        for case in 0..20_000 {
+            let scale = 10f64.powi(rng.below(61) as i32 - 30);
+            let thin = 10f64.powi(-(rng.below(18) as i32));
+            let off = 10f64.powi(-(rng.below(18) as i32));
+            let mut rand3 = || DVec3::new(rng.next(), rng.next(), rng.next()) - 0.5;
+            let (a, b) = (rand3() * scale, rand3() * scale);
+            let mut n = rand3();
+            if case % 3 == 0 {
+                n = DVec3::new(0.0, 0.0, n.z);
+            } else if case % 3 == 1 {
+                n.x = 0.0;
+            }
+            let centre = a.lerp(b, rand3().x * 3.0) + rand3() * scale * off;
+            let half = (rand3() + 0.5) * scale * thin;
+            let (lo, hi) = (centre - half, centre + half);
+            let up = turn_upper(a, b, lo, hi, n);
+            let at = |t: DVec3| (lo + (hi - lo) * t).clamp(lo, hi);
+            let mut points: Vec<DVec3> = (0..8)
+                .map(|k| DVec3::new(f64::from(k & 1), f64::from(k >> 1 & 1), f64::from(k >> 2)))
+                .map(at)
+                .collect();
+            let inward = |p: DVec3| {
+                let step = |x: f64, lo: f64| if x == lo { x.next_up() } else { x.next_down() };
+                DVec3::new(step(p.x, lo.x), step(p.y, lo.y), step(p.z, lo.z)).clamp(lo, hi)
+            };
+            points.extend(points.clone().into_iter().map(inward));
+            points.extend((0..16).map(|_| at(rand3() + 0.5)));
+            for p in points {
+                let t = turn(a, b, p, n);
+                assert!(
+                    t <= up,
+                    "turn {t} above {up} at {p:?}: {a:?} {b:?} {lo:?} {hi:?} {n:?}"
+                );
+            }
+            if up < 0.0 {
+                pruned += 1;
+            } else {
+                kept += 1;
+            }
+            let p = at(rand3() + 0.5);
+            assert_eq!(
+                turn_upper(a, b, p, p, n).to_bits(),
+                turn(a, b, p, n).to_bits()
+            );
+        }
+        assert!(pruned > 2000 && kept > 2000, "{pruned} pruned, {kept} kept");
     }
 
     #[test]
