@@ -214,6 +214,20 @@ fn expected_on_plane(
 /// `eye + (0.5, 1, 0)`; rendered fast and by the reference in every mode.
 /// Every pixel must agree within 1, and where the strip shows, both must
 /// give the contract's value.
+/// Pixel `(i, j)` of the fast frame and of the reference's bytes (the
+/// same size), and their largest channel difference.
+fn fast_and_reference(
+    fast: &scanline::frame::Frame,
+    reference: &[u8],
+    i: u32,
+    j: u32,
+) -> ([u8; 3], [u8; 3], u8) {
+    let o = ((j * fast.width + i) * 3) as usize;
+    let (a, b) = (fast.pixel(i, j), [0, 1, 2].map(|k| reference[o + k]));
+    let diff = (0..3).map(|k| a[k].abs_diff(b[k])).max().unwrap_or(0);
+    (a, b, diff)
+}
+
 fn assert_far_vertex_lit(eye: Vec3, left: f32, far: f32, what: &str) {
     let (width, height) = (32, 24);
     let m = material(0.5, 0.6, 0.3, 8.0);
@@ -242,12 +256,7 @@ fn assert_far_vertex_lit(eye: Vec3, left: f32, far: f32, what: &str) {
         let left_px = (f64::from(left - eye.x) / (2.0 * 4.0 / 3.0) + 1.0) / 2.0 * f64::from(width);
         for j in 0..height {
             for i in 0..width {
-                let o = ((j * width + i) * 3) as usize;
-                let (a, b) = (
-                    fast.frame.pixel(i, j),
-                    [0, 1, 2].map(|k| reference.rgb[o + k]),
-                );
-                let diff = (0..3).map(|k| a[k].abs_diff(b[k])).max().unwrap_or(0);
+                let (a, b, diff) = fast_and_reference(&fast.frame, &reference.rgb, i, j);
                 assert!(
                     diff <= 1,
                     "{what}, {shading:?}: pixel ({i}, {j}) fast {a:?}, reference {b:?}"
@@ -332,12 +341,7 @@ fn a_corner_more_than_f32_max_from_the_eye_made_faceted_and_phong_nan() {
             let mut lit_pixels = 0;
             for j in 0..24 {
                 for i in 0..32 {
-                    let o = ((j * 32 + i) * 3) as usize;
-                    let (a, b) = (
-                        fast.frame.pixel(i, j),
-                        [0, 1, 2].map(|k| reference.rgb[o + k]),
-                    );
-                    let diff = (0..3).map(|k| a[k].abs_diff(b[k])).max().unwrap_or(0);
+                    let (a, b, diff) = fast_and_reference(&fast.frame, &reference.rgb, i, j);
                     assert!(
                         diff <= 1,
                         "depth {depth:e}, {shading:?}: pixel ({i}, {j}) fast {a:?}, reference {b:?}"
