@@ -1,6 +1,6 @@
 //! Output: PNG files through `image` (PNG only), written to a temporary
 //! file beside the target and renamed, so a failure never leaves a partial
-//! image behind.
+//! image behind (a device or FIFO as the target is written directly).
 
 use std::path::Path;
 
@@ -22,12 +22,27 @@ pub fn encode_png(frame: &Frame) -> std::result::Result<Vec<u8>, String> {
     Ok(bytes)
 }
 
-/// Writes `frame` to `path` as PNG, atomically.
+/// Writes `frame` to `path` as PNG, atomically: through a temporary file
+/// renamed over `path`. A `path` that exists and is not a regular file
+/// (`/dev/null`, `/dev/stdout`, a FIFO) is written into directly instead:
+/// renaming over it would replace the device with a file (as root, a
+/// `-o /dev/null` replaced the system's `/dev/null`).
 pub fn write_png(frame: &Frame, path: &Path) -> Result<()> {
     let bytes = encode_png(frame).map_err(|message| Error::Encode {
         path: path.to_path_buf(),
         message,
     })?;
+    if let Ok(meta) = std::fs::metadata(path) {
+        if meta.is_dir() {
+            return Err(Error::Io {
+                path: path.to_path_buf(),
+                message: "is a folder, not a file".into(),
+            });
+        }
+        if crate::error::not_a_file(&meta).is_some() {
+            return std::fs::write(path, &bytes).map_err(|e| Error::io(path, &e));
+        }
+    }
     let file_name = path
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())

@@ -255,3 +255,52 @@ fn help_and_version_exit_zero() {
         assert!(!o.stdout.is_empty());
     }
 }
+
+/// `-o` naming a FIFO (as `/dev/null` or `/dev/stdout` would be) writes the
+/// PNG into it: the usual temporary file renamed over the target would
+/// replace the device with a file (run as root, `-o /dev/null` replaced
+/// the system's `/dev/null` with a PNG). A FIFO in a temporary folder
+/// stands in for the device, so that a regression harms nothing.
+#[cfg(unix)]
+#[test]
+fn output_to_a_fifo_is_written_into_not_replaced() {
+    use std::os::unix::fs::FileTypeExt;
+    let dir = tempfile::tempdir().unwrap();
+    let fifo = dir.path().join("out.png");
+    let made = Command::new("mkfifo").arg(&fifo).status();
+    if !made.is_ok_and(|s| s.success()) {
+        eprintln!("no mkfifo here: skipped");
+        return;
+    }
+    // The reader: everything written into the FIFO until it is closed.
+    let reader = {
+        let fifo = fifo.clone();
+        std::thread::spawn(move || std::fs::read(fifo).unwrap())
+    };
+    let o = run(
+        dir.path(),
+        &[
+            "render",
+            &models("cube.obj"),
+            "--width",
+            "16",
+            "--height",
+            "12",
+            "-o",
+            "out.png",
+        ],
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    // Checked before the reader is joined: a replaced FIFO never gets a
+    // writer, and its reader would wait for ever.
+    let kind = std::fs::symlink_metadata(&fifo).unwrap().file_type();
+    assert!(kind.is_fifo(), "out.png is no longer a FIFO: {kind:?}");
+    let bytes = reader.join().unwrap();
+    assert!(
+        bytes.starts_with(b"\x89PNG"),
+        "the FIFO got {} bytes",
+        bytes.len()
+    );
+    let left: Vec<_> = std::fs::read_dir(dir.path()).unwrap().collect();
+    assert_eq!(left.len(), 1, "a temporary file was left: {left:?}");
+}
