@@ -92,13 +92,20 @@ impl Error {
 /// `/dev/zero` is refused before it is opened, so that reading it can
 /// neither block nor fill memory.
 pub fn read_input(path: &std::path::Path) -> std::io::Result<Vec<u8>> {
-    if let Some(kind) = not_a_file(&std::fs::metadata(path)?) {
-        return Err(std::io::Error::new(
+    check_input(path)?;
+    std::fs::read(path)
+}
+
+/// Whether `path` can be read by [`read_input`]: the error (from the OS, or
+/// `not a regular file (...)`) if not.
+pub fn check_input(path: &std::path::Path) -> std::io::Result<()> {
+    match not_a_file(&std::fs::metadata(path)?) {
+        None => Ok(()),
+        Some(kind) => Err(std::io::Error::new(
             std::io::ErrorKind::InvalidInput,
             format!("not a regular file ({kind})"),
-        ));
+        )),
     }
-    std::fs::read(path)
 }
 
 /// What a path that is not a regular file is, or `None` for a file.

@@ -159,7 +159,7 @@ impl Loaded {
         let mut warnings = Vec::new();
         for (i, spec) in scene.models.iter().enumerate() {
             let mesh = Mesh::load(&spec.path, &spec.material)?;
-            check_placed_range(&scene, i, &mesh)?;
+            check_placed_range(&scene.source, i, spec, &mesh)?;
             warnings.extend(mesh.warnings.iter().cloned());
             meshes.push(mesh);
         }
@@ -176,15 +176,18 @@ impl Loaded {
     }
 }
 
-/// An error naming `model[i]` when its placement (`scale`, `translate`)
-/// carries the mesh beyond the f32 range the fast renderer's world
-/// positions, normals and interpolants live in (every value then would be
-/// infinite and the model would silently vanish). Checked on the corners of
-/// the mesh's bounding box, which bound every placed vertex.
-fn check_placed_range(scene: &Scene, i: usize, mesh: &Mesh) -> Result<()> {
-    let Some(spec) = scene.models.get(i) else {
-        return Ok(());
-    };
+/// An error naming `model[i]` of the scene file `source` when its
+/// placement (`scale`, `translate`) carries the mesh beyond the f32 range
+/// the fast renderer's world positions, normals and interpolants live in
+/// (every value then would be infinite and the model would silently
+/// vanish). Checked on the corners of the mesh's bounding box, which bound
+/// every placed vertex.
+fn check_placed_range(
+    source: &std::path::Path,
+    i: usize,
+    spec: &crate::scene::ModelSpec,
+    mesh: &Mesh,
+) -> Result<()> {
     let (lo, hi) = mesh.bounds();
     if !(lo.is_finite() && hi.is_finite()) {
         // No vertices: nothing is placed.
@@ -206,7 +209,7 @@ fn check_placed_range(scene: &Scene, i: usize, mesh: &Mesh) -> Result<()> {
         return Ok(());
     }
     Err(crate::error::Error::SceneKey {
-        path: scene.source.clone(),
+        path: source.to_path_buf(),
         key: format!("model[{i}]"),
         message: format!(
             "placed by its `scale` and `translate`, the model reaches {reach:.2e}, beyond the \

@@ -302,17 +302,7 @@ impl Scene {
             .extension()
             .is_some_and(|e| e.eq_ignore_ascii_case("obj"));
         if is_obj {
-            match std::fs::metadata(path) {
-                Err(err) => return Err(Error::io(path, &err)),
-                Ok(meta) => {
-                    if let Some(kind) = crate::error::not_a_file(&meta) {
-                        return Err(Error::Io {
-                            path: path.to_path_buf(),
-                            message: format!("not a regular file ({kind})"),
-                        });
-                    }
-                }
-            }
+            crate::error::check_input(path).map_err(|e| Error::io(path, &e))?;
             return Ok(Scene::for_model(path));
         }
         let bytes = crate::error::read_input(path).map_err(|e| Error::io(path, &e))?;
@@ -829,11 +819,9 @@ fn read_model(r: &Reader<'_>, base: &Path) -> Result<ModelSpec> {
             format!("must be within [0, 180], got {}", m.crease_deg),
         ));
     }
-    let unreadable = match std::fs::metadata(&m.path) {
-        Err(e) => Some(format!("{e}")),
-        Ok(meta) => crate::error::not_a_file(&meta).map(|k| format!("not a regular file ({k})")),
-    }
-    .map(|why| r.err("path", format!("cannot read {}: {why}", m.path.display())));
+    let unreadable = crate::error::check_input(&m.path)
+        .err()
+        .map(|e| r.err("path", format!("cannot read {}: {e}", m.path.display())));
     r.finish()?;
     match unreadable {
         Some(e) => Err(e),
