@@ -1452,11 +1452,11 @@ impl ChunkJob<'_> {
         } else {
             0..0
         };
-        let mut planes = [Plane::default(); ATTRS];
-        for (a, plane) in planes.iter_mut().enumerate().take(self.n_attrs) {
-            if !unread.contains(&a) {
-                *plane = basis.plane([attrs[0][a], attrs[1][a], attrs[2][a]]);
-            }
+        // Every attribute's plane in f64 lanes (`PlaneBasis::planes`, the
+        // bits of `plane` one at a time); the unread ones are left zero.
+        let mut planes = basis.planes(attrs);
+        for plane in &mut planes[unread] {
+            *plane = Plane::default();
         }
         out.attrs.extend_from_slice(&planes[..self.n_attrs]);
     }

@@ -7,6 +7,8 @@
 //! is a pure function of the plane and the point: nothing is carried from
 //! pixel to pixel, so bands and threads cannot change a byte.
 
+use wide::f64x2;
+
 /// An affine function of pixel coordinates, anchored at a vertex.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Plane {
@@ -139,9 +141,90 @@ impl PlaneBasis {
     }
 }
 
+impl PlaneBasis {
+    /// [`PlaneBasis::plane`] of each of the `N` values `v[corner][k]`, the
+    /// same bits: the same IEEE operations in f64 lanes, two at a time
+    /// (`N` even).
+    #[inline]
+    pub fn planes<const N: usize>(&self, v: &[[f64; N]; 3]) -> [Plane; N] {
+        let [i0, i1, i2] = self.order;
+        let mut out = [Plane::default(); N];
+        let (dx1, dy1, dx2, dy2) = (
+            f64x2::splat(self.dx1),
+            f64x2::splat(self.dy1),
+            f64x2::splat(self.dx2),
+            f64x2::splat(self.dy2),
+        );
+        let det = f64x2::splat(self.det);
+        for (k, pair) in out.chunks_exact_mut(2).enumerate() {
+            let lane = |c: usize| f64x2::new([v[c][2 * k], v[c][2 * k + 1]]);
+            let (p0, p1, p2) = (lane(i0), lane(i1), lane(i2));
+            let (dv1, dv2) = (p1 - p0, p2 - p0);
+            let (a, b) = if self.det == 0.0 {
+                ([0.0; 2], [0.0; 2])
+            } else {
+                (
+                    ((dv1 * dy2 - dv2 * dy1) / det).to_array(),
+                    ((dv2 * dx1 - dv1 * dx2) / det).to_array(),
+                )
+            };
+            let v0 = p0.to_array();
+            for (j, plane) in pair.iter_mut().enumerate() {
+                #[allow(clippy::cast_possible_truncation)]
+                {
+                    *plane = Plane {
+                        v0: v0[j] as f32,
+                        a: a[j] as f32,
+                        b: b[j] as f32,
+                        x0: self.x0,
+                        y0: self.y0,
+                    };
+                }
+            }
+        }
+        out
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn planes_in_lanes_have_the_bits_of_one_at_a_time() {
+        let mut seed = 11u64;
+        let mut rnd = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 40) as i64 % 2000 - 1000
+        };
+        let mut degenerate = 0;
+        for n in 0..20000 {
+            let k = if n % 2 == 0 { 1 } else { 300 };
+            let sx = [0; 3].map(|_| rnd() * k);
+            let sy = [0; 3].map(|_| if n % 5 == 0 { 7 } else { rnd() * k });
+            let basis = PlaneBasis::from_snapped(sx, sy);
+            degenerate += usize::from(basis.det == 0.0);
+            let v: [[f64; 6]; 3] = [0; 3].map(|_| {
+                [0; 6].map(|_| match rnd() % 7 {
+                    0 => 0.0,
+                    1 => rnd() as f64 * 1e30,
+                    _ => rnd() as f64 / 977.0,
+                })
+            });
+            let lanes = basis.planes(&v);
+            for (a, got) in lanes.iter().enumerate() {
+                let want = basis.plane([v[0][a], v[1][a], v[2][a]]);
+                assert_eq!(
+                    [got.v0, got.a, got.b, got.x0, got.y0].map(f32::to_bits),
+                    [want.v0, want.a, want.b, want.x0, want.y0].map(f32::to_bits),
+                    "{sx:?} {sy:?} {v:?}"
+                );
+            }
+        }
+        assert!(degenerate > 100, "{degenerate}");
+    }
 
     #[test]
     fn snapped_basis_has_the_bits_of_the_float_one() {
