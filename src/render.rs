@@ -24,7 +24,9 @@ use crate::mesh::Mesh;
 use crate::prepare::{prepare, FaceId, WorldModel, WorldTriangle};
 use crate::raster::fixed::{SubPx, MAX_ABS_PX, SUBPX};
 use crate::raster::plane::{Plane, PlaneBasis};
-use crate::raster::span::{prefetch_run_ahead, Band, BandStats, Coverage, Run, Shader, NONE};
+use crate::raster::span::{
+    prefetch_run_ahead, Band, BandStats, Coverage, Run, Shader, Touched, NONE,
+};
 use crate::raster::{setup, Grid, ScreenVertex, Setup};
 use crate::scene::{Cull, Material, Scene, Shading};
 use crate::sphere;
@@ -76,6 +78,12 @@ pub struct Options {
     /// ahead, and faceted, phong and gouraud shading the surface of the
     /// run a few ahead.
     pub prefetch: bool,
+    /// With one sample a pixel and no spheres, clear and read back only
+    /// the samples inside the bounds of the frame's transformed vertices
+    /// (every sample where a vertex is outside a clip plane): nothing else
+    /// can be drawn, so the rest of the frame is the background. Else
+    /// every sample.
+    pub clear_touched: bool,
 }
 
 impl Default for Options {
@@ -94,6 +102,7 @@ impl Default for Options {
             wide8: true,
             vertex_light_table: true,
             prefetch: true,
+            clear_touched: true,
         }
     }
 }
@@ -115,6 +124,7 @@ impl Options {
         wide8: false,
         vertex_light_table: false,
         prefetch: false,
+        clear_touched: false,
     };
 }
 
@@ -295,6 +305,11 @@ pub struct Frameset {
     used: usize,
     local_bits: u32,
     n_attrs: usize,
+    /// The sample columns and rows (inclusive: first and last column,
+    /// first and last row) that hold every setup's bounds, from the
+    /// frame's vertices; `None`: any sample (a vertex outside a clip
+    /// plane, whose triangles are clipped).
+    touched: Option<[i64; 4]>,
 }
 
 impl Frameset {
@@ -992,6 +1007,7 @@ fn build_setups(
                 }
             });
     }
+    scratch.set.touched = touched_bounds(models, &frames, verts, grid.samples);
     // Gouraud: every distinct vertex colour once, both sides (in parallel).
     let light_table = options.vertex_light_table
         && scene.shading == Shading::Gouraud
@@ -1050,6 +1066,42 @@ fn build_setups(
         stats.faces_shaded += c.stats.faces_shaded;
     }
     scratch.model_frames = frames;
+}
+
+/// The sample columns and rows (inclusive) that hold the bounds of every
+/// triangle of the frame, from its transformed vertices (a setup's
+/// vertices are three of them, unless it was clipped): `None` where some
+/// vertex of a model not rejected whole is outside a clip plane (clipping
+/// makes new vertices, anywhere in the frame). One sample column or row
+/// of margin a side: a setup's bounds are the sample centres inside its
+/// vertices' box.
+fn touched_bounds(
+    models: &[WorldModel],
+    frames: &[ModelFrame],
+    verts: &[TransformedVertex],
+    samples: u32,
+) -> Option<[i64; 4]> {
+    let (mut x0, mut x1, mut y0, mut y1) = (i32::MAX, i32::MIN, i32::MAX, i32::MIN);
+    let mut outside = 0u8;
+    for (model, mf) in models.iter().zip(frames).filter(|(_, mf)| !mf.outside) {
+        for v in &verts[mf.vert_base..mf.vert_base + model.positions64.len()] {
+            outside |= v.code;
+            x0 = x0.min(v.x);
+            x1 = x1.max(v.x);
+            y0 = y0.min(v.y);
+            y1 = y1.max(v.y);
+        }
+    }
+    if outside != 0 {
+        return None;
+    }
+    // 1/256 pixel to sample columns and rows, rounded outward.
+    let s = i64::from(samples);
+    let (lo, hi) = (
+        |v: i32| (i64::from(v) * s).div_euclid(256) - 1,
+        |v: i32| (i64::from(v) * s).div_euclid(256) + 1,
+    );
+    Some([lo(x0), hi(x1), lo(y0), hi(y1)])
 }
 
 /// Fills `table` (grown to `n` entries, kept between frames) with the
@@ -1641,12 +1693,31 @@ impl Bands<'_> {
                 };
                 let row0 = i64::try_from(b).unwrap_or(0) * band_sample_rows;
                 let rows = i64::try_from(rgb.len() / row_bytes).unwrap_or(0) * s;
-                band.reset(
+                // The samples the band's setups can touch (every sample
+                // where spheres are drawn, samples are averaged or every
+                // winner is read back).
+                let all = Touched {
+                    cols: (0, usize::try_from(grid.cols).unwrap_or(0)),
+                    rows: (0, usize::try_from(rows).unwrap_or(0)),
+                };
+                let touched = match set.touched {
+                    Some(t)
+                        if self.options.clear_touched
+                            && s == 1
+                            && self.spheres.is_empty()
+                            && self.ids.is_none() =>
+                    {
+                        Touched::clipped((t[0], t[1]), (t[2], t[3]), row0, rows, grid.cols)
+                    }
+                    _ => all,
+                };
+                band.reset_touched(
                     row0,
                     rows,
                     grid.cols,
                     immediate,
                     if direct { pack(bg) } else { NONE },
+                    touched,
                 );
                 band.wide8 = self.options.wide8;
                 let mut st = BandStats::default();
@@ -1705,7 +1776,7 @@ impl Bands<'_> {
                     }
                 }
                 if direct {
-                    band.unpack_colours(rgb);
+                    band.unpack_colours(rgb, bg);
                     tested.fetch_add(st.tested, Ordering::Relaxed);
                     written.fetch_add(st.written, Ordering::Relaxed);
                     shaded.fetch_add(looked_up, Ordering::Relaxed);

@@ -102,6 +102,13 @@ fn variants() -> Vec<(&'static str, Options)> {
                 ..d
             },
         ),
+        (
+            "clear every sample",
+            Options {
+                clear_touched: false,
+                ..d
+            },
+        ),
         ("no shortcuts", Options::NO_SHORTCUTS),
     ]
 }

@@ -114,16 +114,19 @@ const RUNS: usize = 64;
 #[inline]
 fn fill_pixels(out: &mut [u8], bytes: [u8; 3]) {
     let n = out.len() / 3 * 3;
-    if n == 0 {
-        return;
+    // Eight pixels a 24-byte store; the pattern repeats every 3 bytes, so
+    // the remainder (a multiple of 3) is the block's start.
+    let mut block = [0u8; 24];
+    for (k, b) in block.iter_mut().enumerate() {
+        *b = bytes[k % 3];
     }
-    out[..3].copy_from_slice(&bytes);
-    let mut done = 3;
-    while done < n {
-        let k = done.min(n - done);
-        out.copy_within(..k, done);
-        done += k;
+    let mut blocks = out[..n].chunks_exact_mut(24);
+    for b in &mut blocks {
+        b.copy_from_slice(&block);
     }
+    let rest = blocks.into_remainder();
+    let k = rest.len();
+    rest.copy_from_slice(&block[..k]);
 }
 
 /// The first sample at or after `from` that some surface won, skipping
@@ -164,6 +167,49 @@ pub struct Band {
     /// Run exact spans' depth loops eight lanes at a time where the CPU
     /// can ([`wide8`](super::wide8)); the same bytes either way.
     pub wide8: bool,
+    /// The samples [`Band::reset_touched`] cleared: the only ones a draw
+    /// may change and [`Band::unpack_colours`] and [`Band::resolve`] read
+    /// (every other is the background).
+    pub touched: Touched,
+}
+
+/// A rectangle of a band's samples, band-relative and half-open: columns
+/// `cols.0..cols.1` of rows `rows.0..rows.1`.
+#[derive(Debug, Default, Clone, Copy, PartialEq, Eq)]
+pub struct Touched {
+    /// First and past-the-last column.
+    pub cols: (usize, usize),
+    /// First and past-the-last row.
+    pub rows: (usize, usize),
+}
+
+impl Touched {
+    /// Columns `cols` of rows `rows` (inclusive, in grid samples, any
+    /// order: `lo > hi` is empty) clipped to the band of sample rows
+    /// `row0..row0 + n_rows` and `n_cols` columns.
+    pub fn clipped(
+        cols: (i64, i64),
+        rows: (i64, i64),
+        row0: i64,
+        n_rows: i64,
+        n_cols: i64,
+    ) -> Touched {
+        let c0 = cols.0.clamp(0, n_cols);
+        let c1 = (cols.1.saturating_add(1)).clamp(c0, n_cols);
+        let r0 = (rows.0 - row0).clamp(0, n_rows);
+        let r1 = (rows.1.saturating_add(1) - row0).clamp(r0, n_rows);
+        let u = |v: i64| usize::try_from(v).unwrap_or(0);
+        Touched {
+            cols: (u(c0), u(c1)),
+            rows: (u(r0), u(r1)),
+        }
+    }
+
+    /// Whether band row `r` has columns in the rectangle.
+    #[inline]
+    fn has_row(&self, r: usize) -> bool {
+        self.rows.0 <= r && r < self.rows.1 && self.cols.0 < self.cols.1
+    }
 }
 
 /// Counters of one band's work.
@@ -522,10 +568,49 @@ impl Band {
     /// depth to nothing, ids to `fill`, the colours only if `immediate`.
     /// The buffers are kept between frames.
     pub fn reset(&mut self, row0: i64, rows: i64, cols: i64, immediate: bool, fill: u32) {
+        let all = Touched {
+            cols: (0, usize::try_from(cols).unwrap_or(0)),
+            rows: (0, usize::try_from(rows).unwrap_or(0)),
+        };
+        self.reset_touched(row0, rows, cols, immediate, fill, all);
+    }
+
+    /// [`Band::reset`] of only the samples of `touched` (a rectangle that
+    /// holds the bounds of every triangle the band will draw): the others
+    /// keep whatever they held, and are never read. Immediate shading
+    /// clears every sample.
+    pub fn reset_touched(
+        &mut self,
+        row0: i64,
+        rows: i64,
+        cols: i64,
+        immediate: bool,
+        fill: u32,
+        touched: Touched,
+    ) {
         self.row0 = row0;
         self.rows = rows;
         self.cols = cols;
         let n = usize::try_from(rows * cols).unwrap_or(0);
+        let width = usize::try_from(cols).unwrap_or(0);
+        let all = Touched {
+            cols: (0, width),
+            rows: (0, usize::try_from(rows).unwrap_or(0)),
+        };
+        self.touched = if immediate { all } else { touched };
+        if self.touched != all && self.depth.len() >= n && self.id.len() >= n {
+            self.depth.truncate(n);
+            self.id.truncate(n);
+            let t = self.touched;
+            for r in t.rows.0..t.rows.1 {
+                let (a, b) = (r * width + t.cols.0, r * width + t.cols.1);
+                fill_wide(&mut self.depth[a..b], 0.0);
+                fill_wide(&mut self.id[a..b], fill);
+            }
+            self.color.clear();
+            return;
+        }
+        self.touched = all;
         // `resize` after `clear` writes element by element (about nine
         // instructions a sample, measured); the kept length is filled in
         // place, by wide stores.
@@ -862,9 +947,34 @@ impl Band {
     /// as one 8-byte and one 4-byte store (their 12 bytes put together by
     /// shifts), the rest one by one. The same bytes as
     /// its plain twin in the tests.
-    pub fn unpack_colours(&self, rgb: &mut [u8]) {
-        let n = self.id.len().min(rgb.len() / 3);
-        let (ids, out) = (&self.id[..n], &mut rgb[..3 * n]);
+    pub fn unpack_colours(&self, rgb: &mut [u8], background: [u8; 3]) {
+        let width = usize::try_from(self.cols).unwrap_or(0);
+        let rows = usize::try_from(self.rows).unwrap_or(0);
+        let t = self.touched;
+        if t == (Touched {
+            cols: (0, width),
+            rows: (0, rows),
+        }) {
+            self.unpack_run(&self.id, rgb);
+            return;
+        }
+        // Outside the touched rectangle every sample is the background.
+        for (r, out) in rgb.chunks_exact_mut(3 * width).take(rows).enumerate() {
+            if !t.has_row(r) {
+                fill_pixels(out, background);
+                continue;
+            }
+            fill_pixels(&mut out[..3 * t.cols.0], background);
+            fill_pixels(&mut out[3 * t.cols.1..], background);
+            let ids = &self.id[r * width + t.cols.0..r * width + t.cols.1];
+            self.unpack_run(ids, &mut out[3 * t.cols.0..3 * t.cols.1]);
+        }
+    }
+
+    /// [`Band::unpack_colours`] of the samples `ids`, to `rgb`.
+    fn unpack_run(&self, ids: &[u32], rgb: &mut [u8]) {
+        let n = ids.len().min(rgb.len() / 3);
+        let (ids, out) = (&ids[..n], &mut rgb[..3 * n]);
         // Four pixels a shuffle on AVX2 CPUs (when asked for), as far as
         // the last store fits; the rest below.
         let done = if self.wide8 {
@@ -937,7 +1047,14 @@ impl Band {
                 #[allow(clippy::cast_possible_wrap)]
                 let py = grid.coord(self.row0 + r as i64);
                 fill_pixels(out, bg);
-                let mut from = 0;
+                // Outside the touched rectangle, nothing was drawn.
+                let t = self.touched;
+                if !t.has_row(r) {
+                    continue;
+                }
+                let ids = &ids[..t.cols.1];
+                let cols = t.cols.1;
+                let mut from = t.cols.0;
                 let mut runs = [Run::default(); RUNS];
                 let mut n_runs = 0;
                 while let Some(k) = next_won(ids, from) {
@@ -986,7 +1103,13 @@ impl Band {
                     for a in 0..s {
                         let c = pi * s + a;
                         let idx = usize::try_from(r * self.cols + c).unwrap_or(0);
-                        let id = self.id[idx];
+                        let (ru, cu) = (
+                            usize::try_from(r).unwrap_or(0),
+                            usize::try_from(c).unwrap_or(0),
+                        );
+                        let t = self.touched;
+                        let drawn = t.has_row(ru) && t.cols.0 <= cu && cu < t.cols.1;
+                        let id = if drawn { self.id[idx] } else { NONE };
                         let colour = if id == NONE {
                             background
                         } else if immediate {
@@ -1190,7 +1313,7 @@ mod tests {
                 for wide8 in [false, true] {
                     b.wide8 = wide8;
                     let (mut fast, mut plain) = (vec![0xAAu8; out_len], vec![0xAAu8; out_len]);
-                    b.unpack_colours(&mut fast);
+                    b.unpack_colours(&mut fast, [0, 0, 0]);
                     unpack_colours_plain(&b, &mut plain);
                     assert_eq!(
                         fast, plain,
