@@ -1325,6 +1325,43 @@ mod tests {
     }
 
     #[test]
+    fn touched_rectangle_clips_to_the_band_and_the_rest_is_background() {
+        // Inclusive grid bounds to a band-relative half-open rectangle.
+        let t = Touched::clipped((-3, 4), (10, 12), 8, 4, 6);
+        assert_eq!(
+            t,
+            Touched {
+                cols: (0, 5),
+                rows: (2, 4)
+            }
+        );
+        let empty = Touched::clipped((i64::MAX, i64::MIN), (i64::MAX, i64::MIN), 0, 4, 6);
+        assert!(!(0..4).any(|r| empty.has_row(r)));
+        assert_eq!(Touched::clipped((2, 1), (0, 9), 0, 4, 6).cols.0, 2);
+        // A band whose samples hold stale colours: only the rectangle is
+        // cleared, and everything outside it unpacks as the background.
+        let bg = [7, 8, 9];
+        let packed = u32::from_le_bytes([7, 8, 9, 0]);
+        let mut b = Band::default();
+        b.reset(0, 4, 6, false, u32::from_le_bytes([1, 2, 3, 0]));
+        let t = Touched {
+            cols: (1, 3),
+            rows: (1, 2),
+        };
+        b.reset_touched(0, 4, 6, false, packed, t);
+        b.id[6 + 2] = u32::from_le_bytes([50, 60, 70, 0]);
+        let mut rgb = vec![0u8; 4 * 6 * 3];
+        b.unpack_colours(&mut rgb, bg);
+        for (k, px) in rgb.chunks_exact(3).enumerate() {
+            let want: &[u8] = if k == 8 { &[50, 60, 70] } else { &bg };
+            assert_eq!(px, want, "pixel {k}");
+        }
+        // Immediate shading clears every sample.
+        b.reset_touched(0, 4, 6, true, packed, t);
+        assert!(b.id.iter().all(|&i| i == packed));
+    }
+
+    #[test]
     fn small_triangle_paths_equal_spans() {
         let mut seed = 99u64;
         let mut rnd = |scale: f64| {
