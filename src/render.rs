@@ -995,19 +995,26 @@ fn build_setups(
     let verts = &mut scratch.verts;
     verts.resize(vert_base, TransformedVertex::default());
     let xf = VertexTransform::new(clip_from_world, &volume);
+    // And the box of the snapped positions, with the outcodes or-ed.
+    let mut extent = VertexExtent::EMPTY;
     for (model, mf) in models.iter().zip(&frames).filter(|(_, mf)| !mf.outside) {
-        verts[mf.vert_base..mf.vert_base + model.positions64.len()]
+        let e = verts[mf.vert_base..mf.vert_base + model.positions64.len()]
             .par_chunks_mut(4096)
             .zip(model.positions64.par_chunks(4096))
-            .for_each(|(out, ps)| {
+            .map(|(out, ps)| {
                 // A copy of its own, so that its rows stay in registers.
                 let rows = xf;
+                let mut e = VertexExtent::EMPTY;
                 for (o, p) in out.iter_mut().zip(ps) {
                     *o = rows.apply(*p);
+                    e.add(o);
                 }
-            });
+                e
+            })
+            .reduce(|| VertexExtent::EMPTY, VertexExtent::union);
+        extent = extent.union(e);
     }
-    scratch.set.touched = touched_bounds(models, &frames, verts, grid.samples);
+    scratch.set.touched = extent.touched(grid.samples);
     // Gouraud: every distinct vertex colour once, both sides (in parallel).
     let light_table = options.vertex_light_table
         && scene.shading == Shading::Gouraud
@@ -1068,40 +1075,55 @@ fn build_setups(
     scratch.model_frames = frames;
 }
 
-/// The sample columns and rows (inclusive) that hold the bounds of every
-/// triangle of the frame, from its transformed vertices (a setup's
-/// vertices are three of them, unless it was clipped): `None` where some
-/// vertex of a model not rejected whole is outside a clip plane (clipping
-/// makes new vertices, anywhere in the frame). One sample column or row
-/// of margin a side: a setup's bounds are the sample centres inside its
-/// vertices' box.
-fn touched_bounds(
-    models: &[WorldModel],
-    frames: &[ModelFrame],
-    verts: &[TransformedVertex],
-    samples: u32,
-) -> Option<[i64; 4]> {
-    let (mut x0, mut x1, mut y0, mut y1) = (i32::MAX, i32::MIN, i32::MAX, i32::MIN);
-    let mut outside = 0u8;
-    for (model, mf) in models.iter().zip(frames).filter(|(_, mf)| !mf.outside) {
-        for v in &verts[mf.vert_base..mf.vert_base + model.positions64.len()] {
-            outside |= v.code;
-            x0 = x0.min(v.x);
-            x1 = x1.max(v.x);
-            y0 = y0.min(v.y);
-            y1 = y1.max(v.y);
+/// The frame's transformed vertices as a box: their snapped positions'
+/// bounds and their outcodes or-ed.
+#[derive(Debug, Clone, Copy)]
+struct VertexExtent {
+    x: (i32, i32),
+    y: (i32, i32),
+    outside: u8,
+}
+
+impl VertexExtent {
+    const EMPTY: VertexExtent = VertexExtent {
+        x: (i32::MAX, i32::MIN),
+        y: (i32::MAX, i32::MIN),
+        outside: 0,
+    };
+
+    #[inline(always)]
+    fn add(&mut self, v: &TransformedVertex) {
+        self.outside |= v.code;
+        self.x = (self.x.0.min(v.x), self.x.1.max(v.x));
+        self.y = (self.y.0.min(v.y), self.y.1.max(v.y));
+    }
+
+    fn union(self, o: VertexExtent) -> VertexExtent {
+        VertexExtent {
+            x: (self.x.0.min(o.x.0), self.x.1.max(o.x.1)),
+            y: (self.y.0.min(o.y.0), self.y.1.max(o.y.1)),
+            outside: self.outside | o.outside,
         }
     }
-    if outside != 0 {
-        return None;
+
+    /// The sample columns and rows (inclusive) that hold the bounds of
+    /// every triangle of the frame (a setup's vertices are three of these,
+    /// unless it was clipped): `None` where some vertex is outside a clip
+    /// plane (clipping makes new vertices, anywhere in the frame). One
+    /// sample column or row of margin a side: a setup's bounds are the
+    /// sample centres inside its vertices' box.
+    fn touched(&self, samples: u32) -> Option<[i64; 4]> {
+        if self.outside != 0 {
+            return None;
+        }
+        // 1/256 pixel to sample columns and rows, rounded outward.
+        let s = i64::from(samples);
+        let (lo, hi) = (
+            |v: i32| (i64::from(v) * s).div_euclid(256) - 1,
+            |v: i32| (i64::from(v) * s).div_euclid(256) + 1,
+        );
+        Some([lo(self.x.0), hi(self.x.1), lo(self.y.0), hi(self.y.1)])
     }
-    // 1/256 pixel to sample columns and rows, rounded outward.
-    let s = i64::from(samples);
-    let (lo, hi) = (
-        |v: i32| (i64::from(v) * s).div_euclid(256) - 1,
-        |v: i32| (i64::from(v) * s).div_euclid(256) + 1,
-    );
-    Some([lo(x0), hi(x1), lo(y0), hi(y1)])
 }
 
 /// Fills `table` (grown to `n` entries, kept between frames) with the
