@@ -995,26 +995,19 @@ fn build_setups(
     let verts = &mut scratch.verts;
     verts.resize(vert_base, TransformedVertex::default());
     let xf = VertexTransform::new(clip_from_world, &volume);
-    // And the box of the snapped positions, with the outcodes or-ed.
-    let mut extent = VertexExtent::EMPTY;
     for (model, mf) in models.iter().zip(&frames).filter(|(_, mf)| !mf.outside) {
-        let e = verts[mf.vert_base..mf.vert_base + model.positions64.len()]
+        verts[mf.vert_base..mf.vert_base + model.positions64.len()]
             .par_chunks_mut(4096)
             .zip(model.positions64.par_chunks(4096))
-            .map(|(out, ps)| {
+            .for_each(|(out, ps)| {
                 // A copy of its own, so that its rows stay in registers.
                 let rows = xf;
-                let mut e = VertexExtent::EMPTY;
                 for (o, p) in out.iter_mut().zip(ps) {
                     *o = rows.apply(*p);
-                    e.add(o);
                 }
-                e
-            })
-            .reduce(|| VertexExtent::EMPTY, VertexExtent::union);
-        extent = extent.union(e);
+            });
     }
-    scratch.set.touched = extent.touched(grid.samples);
+    scratch.set.touched = touched_bounds(models, &frames, clip_from_world, &volume, grid.samples);
     // Gouraud: every distinct vertex colour once, both sides (in parallel).
     let light_table = options.vertex_light_table
         && scene.shading == Shading::Gouraud
@@ -1075,55 +1068,95 @@ fn build_setups(
     scratch.model_frames = frames;
 }
 
-/// The frame's transformed vertices as a box: their snapped positions'
-/// bounds and their outcodes or-ed.
-#[derive(Debug, Clone, Copy)]
-struct VertexExtent {
-    x: (i32, i32),
-    y: (i32, i32),
-    outside: u8,
-}
-
-impl VertexExtent {
-    const EMPTY: VertexExtent = VertexExtent {
-        x: (i32::MAX, i32::MIN),
-        y: (i32::MAX, i32::MIN),
-        outside: 0,
-    };
-
-    #[inline(always)]
-    fn add(&mut self, v: &TransformedVertex) {
-        self.outside |= v.code;
-        self.x = (self.x.0.min(v.x), self.x.1.max(v.x));
-        self.y = (self.y.0.min(v.y), self.y.1.max(v.y));
-    }
-
-    fn union(self, o: VertexExtent) -> VertexExtent {
-        VertexExtent {
-            x: (self.x.0.min(o.x.0), self.x.1.max(o.x.1)),
-            y: (self.y.0.min(o.y.0), self.y.1.max(o.y.1)),
-            outside: self.outside | o.outside,
-        }
-    }
-
-    /// The sample columns and rows (inclusive) that hold the bounds of
-    /// every triangle of the frame (a setup's vertices are three of these,
-    /// unless it was clipped): `None` where some vertex is outside a clip
-    /// plane (clipping makes new vertices, anywhere in the frame). One
-    /// sample column or row of margin a side: a setup's bounds are the
-    /// sample centres inside its vertices' box.
-    fn touched(&self, samples: u32) -> Option<[i64; 4]> {
-        if self.outside != 0 {
+/// The sample columns and rows (inclusive) that hold the bounds of every
+/// triangle of the frame, from the models' bounding boxes: `None` (any
+/// sample) where a box reaches the eye's plane or rounding could move a
+/// vertex by a pixel.
+///
+/// Every point of a box beyond the eye's plane projects inside the hull
+/// of its eight projected corners, and a triangle's vertices, clipped or
+/// not, are such points. Each clip coordinate of a point of the box (a
+/// corner here, a vertex in [`VertexTransform::apply`], in any order of
+/// the sums) is within `e = 8 eps (|m0 x| + |m1 y| + |m2 z| + |m3|)`, at
+/// the box's largest magnitudes, of its exact value; the bound on the
+/// projection's error that follows is added twice (the corner's and the
+/// vertex's), and two pixels more for snapping and the sample centres.
+fn touched_bounds(
+    models: &[WorldModel],
+    frames: &[ModelFrame],
+    m: &DMat4,
+    volume: &ClipVolume,
+    samples: u32,
+) -> Option<[i64; 4]> {
+    let (mut x0, mut x1, mut y0, mut y1) = (
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    );
+    for (model, _) in models.iter().zip(frames).filter(|(_, mf)| !mf.outside) {
+        let Some(b) = model.bounds else {
+            continue;
+        };
+        let mag = b.0.abs().max(b.1.abs());
+        let err = |k: usize| {
+            8.0 * f64::EPSILON
+                * (m.x_axis[k].abs() * mag.x
+                    + m.y_axis[k].abs() * mag.y
+                    + m.z_axis[k].abs() * mag.z
+                    + m.w_axis[k].abs())
+        };
+        let (ex, ey, ew) = (err(0), err(1), err(3));
+        let clips = box_corners(b).map(|c| *m * c.extend(1.0));
+        // The smallest w anywhere in the box, after rounding (w is affine).
+        let w_lo = clips.iter().map(|c| c.w).fold(f64::INFINITY, f64::min) - ew;
+        if !(w_lo > 0.0 && w_lo.is_finite()) {
             return None;
         }
-        // 1/256 pixel to sample columns and rows, rounded outward.
-        let s = i64::from(samples);
-        let (lo, hi) = (
-            |v: i32| (i64::from(v) * s).div_euclid(256) - 1,
-            |v: i32| (i64::from(v) * s).div_euclid(256) + 1,
-        );
-        Some([lo(self.x.0), hi(self.x.1), lo(self.y.0), hi(self.y.1)])
+        // |x / w| and |y / w| anywhere in the box (exactly: within the
+        // corners' hull).
+        let ax = clips
+            .iter()
+            .map(|c| (c.x.abs() + ex) / w_lo)
+            .fold(0.0, f64::max);
+        let ay = clips
+            .iter()
+            .map(|c| (c.y.abs() + ey) / w_lo)
+            .fold(0.0, f64::max);
+        // x~/w~ - x/w = dx/w~ - (x/w) dw/w~, with w~ at least `w_lo - ew`
+        // at any point of the box: twice that bound (a corner's projection
+        // and a vertex's), in pixels, and the final operations' rounding.
+        let w_lo = w_lo - ew;
+        if w_lo.is_nan() || w_lo <= 0.0 {
+            return None;
+        }
+        let dx = 2.0 * (ex + ax * ew) / w_lo * 0.5 * volume.width
+            + 8.0 * f64::EPSILON * (ax + 1.0) * volume.width;
+        let dy = 2.0 * (ey + ay * ew) / w_lo * 0.5 * volume.height
+            + 8.0 * f64::EPSILON * (ay + 1.0) * volume.height;
+        if !(dx < 1.0 && dy < 1.0) {
+            return None;
+        }
+        for c in &clips {
+            let (px, py) = transform::pixel_from_ndc(c.x / c.w, c.y / c.w, 1, 1);
+            let (px, py) = (px * volume.width, py * volume.height);
+            x0 = x0.min(px - dx - 2.0);
+            x1 = x1.max(px + dx + 2.0);
+            y0 = y0.min(py - dy - 2.0);
+            y1 = y1.max(py + dy + 2.0);
+        }
     }
+    if !(x0.is_finite() && x1.is_finite() && y0.is_finite() && y1.is_finite()) {
+        // No model to draw: an empty rectangle (or a non-finite corner:
+        // every sample).
+        return (x0 == f64::INFINITY && x1 == f64::NEG_INFINITY).then_some([1, 0, 1, 0]);
+    }
+    // Pixels to sample columns and rows, outward; far beyond the grid
+    // is clipped by the band.
+    let s = f64::from(samples);
+    #[allow(clippy::cast_possible_truncation)]
+    let to = |v: f64| (v * s).clamp(-1e15, 1e15) as i64;
+    Some([to(x0.floor()), to(x1.ceil()), to(y0.floor()), to(y1.ceil())])
 }
 
 /// Fills `table` (grown to `n` entries, kept between frames) with the
