@@ -1079,8 +1079,9 @@ fn build_setups(
 /// corner here, a vertex in [`VertexTransform::apply`], in any order of
 /// the sums) is within `e = 8 eps (|m0 x| + |m1 y| + |m2 z| + |m3|)`, at
 /// the box's largest magnitudes, of its exact value; the bound on the
-/// projection's error that follows is added twice (the corner's and the
-/// vertex's), and two pixels more for snapping and the sample centres.
+/// projection's error that follows is added four times (the corner's and
+/// the vertex's, which clipping's interpolation can double), and two
+/// pixels more for snapping and the sample centres.
 fn touched_bounds(
     models: &[WorldModel],
     frames: &[ModelFrame],
@@ -1124,15 +1125,17 @@ fn touched_bounds(
             .map(|c| (c.y.abs() + ey) / w_lo)
             .fold(0.0, f64::max);
         // x~/w~ - x/w = dx/w~ - (x/w) dw/w~, with w~ at least `w_lo - ew`
-        // at any point of the box: twice that bound (a corner's projection
-        // and a vertex's), in pixels, and the final operations' rounding.
+        // at any point of the box. Four times that bound, in pixels: a
+        // corner's projection, and a vertex's, whose clip coordinates a
+        // clip's interpolation can round by about as much again; and the
+        // final operations' rounding.
         let w_lo = w_lo - ew;
         if w_lo.is_nan() || w_lo <= 0.0 {
             return None;
         }
-        let dx = 2.0 * (ex + ax * ew) / w_lo * 0.5 * volume.width
+        let dx = 4.0 * (ex + ax * ew) / w_lo * 0.5 * volume.width
             + 8.0 * f64::EPSILON * (ax + 1.0) * volume.width;
-        let dy = 2.0 * (ey + ay * ew) / w_lo * 0.5 * volume.height
+        let dy = 4.0 * (ey + ay * ew) / w_lo * 0.5 * volume.height
             + 8.0 * f64::EPSILON * (ay + 1.0) * volume.height;
         if !(dx < 1.0 && dy < 1.0) {
             return None;
