@@ -217,7 +217,21 @@ pub fn render_checked_with_floor(l: &Loaded, floor: u8) -> Run {
     let world = World::new(l, World::needs_vertex_normals(l.scene.shading));
     let (frame, stats, surfaces) =
         render_world_surfaces(&l.scene, &world, &Options::NO_SHORTCUTS, true);
-    let (_, fast_stats, _) = render_world_surfaces(&l.scene, &world, &Options::default(), false);
+    // Without the winners asked for, the frame takes every shortcut that
+    // needs them not (the direct flat path, clearing only what the models
+    // can reach): the same bytes.
+    let (fast_frame, fast_stats, _) =
+        render_world_surfaces(&l.scene, &world, &Options::default(), false);
+    assert!(
+        fast_frame == frame,
+        "the default options without winners changed the image ({} bytes differ)",
+        fast_frame
+            .rgb
+            .iter()
+            .zip(&frame.rgb)
+            .filter(|(a, b)| a != b)
+            .count()
+    );
     let mut layouts = vec![Options::default()];
     for threads in [1, 2, 7] {
         for band_rows in [1, 16, u32::MAX] {
