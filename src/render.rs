@@ -78,11 +78,11 @@ pub struct Options {
     /// ahead, and faceted, phong and gouraud shading the surface of the
     /// run a few ahead.
     pub prefetch: bool,
-    /// With one sample a pixel and no spheres, clear and read back only
-    /// the samples inside the bounds of the frame's transformed vertices
-    /// (every sample where a vertex is outside a clip plane): nothing else
-    /// can be drawn, so the rest of the frame is the background. Else
-    /// every sample.
+    /// With one sample a pixel, no spheres and no winners read back, clear
+    /// and read back only the samples inside the box the models' bounding
+    /// boxes project to (every sample where a box reaches the eye's plane):
+    /// nothing else can be drawn, so the rest of the frame is the
+    /// background. Else every sample.
     pub clear_touched: bool,
 }
 
@@ -204,17 +204,10 @@ fn check_placed_range(
         return Ok(());
     }
     let m = transform::world_from_model(spec, mesh);
-    let (lo, hi) = (lo.as_dvec3(), hi.as_dvec3());
-    let mut reach = 0.0f64;
-    for k in 0..8 {
-        let pick = |bit: usize, a: f64, b: f64| if k & bit == 0 { a } else { b };
-        let corner = DVec3::new(
-            pick(1, lo.x, hi.x),
-            pick(2, lo.y, hi.y),
-            pick(4, lo.z, hi.z),
-        );
-        reach = reach.max(m.transform_point3(corner).abs().max_element());
-    }
+    let reach = box_corners((lo.as_dvec3(), hi.as_dvec3()))
+        .iter()
+        .map(|&c| m.transform_point3(c).abs().max_element())
+        .fold(0.0f64, f64::max);
     if reach <= f64::from(f32::MAX) {
         return Ok(());
     }
@@ -306,9 +299,8 @@ pub struct Frameset {
     local_bits: u32,
     n_attrs: usize,
     /// The sample columns and rows (inclusive: first and last column,
-    /// first and last row) that hold every setup's bounds, from the
-    /// frame's vertices; `None`: any sample (a vertex outside a clip
-    /// plane, whose triangles are clipped).
+    /// first and last row) that hold every setup's bounds, from the models'
+    /// bounding boxes ([`touched_bounds`]); `None`: any sample.
     touched: Option<[i64; 4]>,
 }
 
@@ -1737,6 +1729,12 @@ impl Bands<'_> {
         let bg = [to_u8(bg.x), to_u8(bg.y), to_u8(bg.z)];
         let chunks = &set.chunks[..set.used];
         let prefetch = self.options.prefetch;
+        // The samples the bands' setups can touch (every sample where
+        // spheres are drawn, samples are averaged or every winner is read
+        // back).
+        let touched_box = set.touched.filter(|_| {
+            self.options.clear_touched && s == 1 && self.spheres.is_empty() && self.ids.is_none()
+        });
         frame
             .rgb
             .par_chunks_mut(row_bytes * self.rows_per_band as usize)
@@ -1751,23 +1749,9 @@ impl Bands<'_> {
                 };
                 let row0 = i64::try_from(b).unwrap_or(0) * band_sample_rows;
                 let rows = i64::try_from(rgb.len() / row_bytes).unwrap_or(0) * s;
-                // The samples the band's setups can touch (every sample
-                // where spheres are drawn, samples are averaged or every
-                // winner is read back).
-                let all = Touched {
-                    cols: (0, usize::try_from(grid.cols).unwrap_or(0)),
-                    rows: (0, usize::try_from(rows).unwrap_or(0)),
-                };
-                let touched = match set.touched {
-                    Some(t)
-                        if self.options.clear_touched
-                            && s == 1
-                            && self.spheres.is_empty()
-                            && self.ids.is_none() =>
-                    {
-                        Touched::clipped((t[0], t[1]), (t[2], t[3]), row0, rows, grid.cols)
-                    }
-                    _ => all,
+                let touched = match touched_box {
+                    Some(t) => Touched::clipped((t[0], t[1]), (t[2], t[3]), row0, rows, grid.cols),
+                    None => Touched::all(grid.cols, rows),
                 };
                 band.reset_touched(
                     row0,

@@ -184,6 +184,15 @@ pub struct Touched {
 }
 
 impl Touched {
+    /// Every sample of a band `n_cols` samples wide and `n_rows` tall.
+    pub fn all(n_cols: i64, n_rows: i64) -> Touched {
+        let u = |v: i64| usize::try_from(v).unwrap_or(0);
+        Touched {
+            cols: (0, u(n_cols)),
+            rows: (0, u(n_rows)),
+        }
+    }
+
     /// Columns `cols` of rows `rows` (inclusive, in grid samples, any
     /// order: `lo > hi` is empty) clipped to the band of sample rows
     /// `row0..row0 + n_rows` and `n_cols` columns.
@@ -209,6 +218,12 @@ impl Touched {
     #[inline]
     fn has_row(&self, r: usize) -> bool {
         self.rows.0 <= r && r < self.rows.1 && self.cols.0 < self.cols.1
+    }
+
+    /// Whether the sample of band row `r`, column `c` is in the rectangle.
+    #[inline]
+    fn contains(&self, r: usize, c: usize) -> bool {
+        self.has_row(r) && self.cols.0 <= c && c < self.cols.1
     }
 }
 
@@ -568,11 +583,7 @@ impl Band {
     /// depth to nothing, ids to `fill`, the colours only if `immediate`.
     /// The buffers are kept between frames.
     pub fn reset(&mut self, row0: i64, rows: i64, cols: i64, immediate: bool, fill: u32) {
-        let all = Touched {
-            cols: (0, usize::try_from(cols).unwrap_or(0)),
-            rows: (0, usize::try_from(rows).unwrap_or(0)),
-        };
-        self.reset_touched(row0, rows, cols, immediate, fill, all);
+        self.reset_touched(row0, rows, cols, immediate, fill, Touched::all(cols, rows));
     }
 
     /// [`Band::reset`] of only the samples of `touched` (a rectangle that
@@ -593,10 +604,7 @@ impl Band {
         self.cols = cols;
         let n = usize::try_from(rows * cols).unwrap_or(0);
         let width = usize::try_from(cols).unwrap_or(0);
-        let all = Touched {
-            cols: (0, width),
-            rows: (0, usize::try_from(rows).unwrap_or(0)),
-        };
+        let all = Touched::all(cols, rows);
         self.touched = if immediate { all } else { touched };
         if self.touched != all && self.depth.len() >= n && self.id.len() >= n {
             self.depth.truncate(n);
@@ -951,10 +959,7 @@ impl Band {
         let width = usize::try_from(self.cols).unwrap_or(0);
         let rows = usize::try_from(self.rows).unwrap_or(0);
         let t = self.touched;
-        if t == (Touched {
-            cols: (0, width),
-            rows: (0, rows),
-        }) {
+        if t == Touched::all(self.cols, self.rows) {
             self.unpack_run(&self.id, rgb);
             return;
         }
@@ -1103,12 +1108,10 @@ impl Band {
                     for a in 0..s {
                         let c = pi * s + a;
                         let idx = usize::try_from(r * self.cols + c).unwrap_or(0);
-                        let (ru, cu) = (
+                        let drawn = self.touched.contains(
                             usize::try_from(r).unwrap_or(0),
                             usize::try_from(c).unwrap_or(0),
                         );
-                        let t = self.touched;
-                        let drawn = t.has_row(ru) && t.cols.0 <= cu && cu < t.cols.1;
                         let id = if drawn { self.id[idx] } else { NONE };
                         let colour = if id == NONE {
                             background
