@@ -122,20 +122,30 @@ impl Mesh {
         // A UTF-8 byte-order mark some editors write is not a keyword.
         let text = text.strip_prefix('\u{feff}').unwrap_or(text);
         let mut lines = text.lines().enumerate();
+        // A continued line's pieces, appended (one buffer for the file, so
+        // that a line continued many times costs its length, not its
+        // square).
+        let mut joined = String::new();
         while let Some((i, raw)) = lines.next() {
             let line_no = i + 1;
-            let mut logical = std::borrow::Cow::Borrowed(raw.split('#').next().unwrap_or(""));
+            let mut content: &str = raw.split('#').next().unwrap_or("");
             // A `\` ending a line joins the next one to it (the OBJ
             // format's line continuation); errors name the first line.
-            while let Some(head) = logical.trim_end().strip_suffix('\\') {
-                let head = head.to_string();
-                let Some((_, next)) = lines.next() else {
-                    logical = head.into();
-                    break;
-                };
-                logical = format!("{head} {}", next.split('#').next().unwrap_or("")).into();
+            if content.trim_end().ends_with('\\') {
+                joined.clear();
+                let mut piece = content;
+                while let Some(head) = piece.trim_end().strip_suffix('\\') {
+                    joined.push_str(head);
+                    let Some((_, next)) = lines.next() else {
+                        piece = "";
+                        break;
+                    };
+                    joined.push(' ');
+                    piece = next.split('#').next().unwrap_or("");
+                }
+                joined.push_str(piece);
+                content = &joined;
             }
-            let content: &str = &logical;
             let mut words = content.split_whitespace();
             let Some(keyword) = words.next() else {
                 continue;
@@ -227,8 +237,21 @@ impl Mesh {
                     }
                 }
                 // Groups, objects, smoothing groups, lines, points, curves
-                // and everything else do not change what is drawn.
-                _ => {}
+                // and everything else do not change what is drawn; but a
+                // non-finite number anywhere is an error (the contract),
+                // except in the statements whose words are names.
+                _ => {
+                    if !NAMES.contains(&keyword) {
+                        if let Some(w) =
+                            words.find(|w| w.parse::<f64>().is_ok_and(|x| !x.is_finite()))
+                        {
+                            return Err(err(
+                                line_no,
+                                format!("`{keyword}`: `{w}` is not a finite number"),
+                            ));
+                        }
+                    }
+                }
             }
         }
 
@@ -346,6 +369,25 @@ impl Mesh {
 }
 
 /// Parses the numbers after a keyword; each must be a finite f32.
+/// The OBJ statements whose words are names (of groups, objects, files,
+/// libraries, curve types or switches), not numbers.
+const NAMES: [&str; 14] = [
+    "o",
+    "g",
+    "usemtl",
+    "mtllib",
+    "usemap",
+    "maplib",
+    "call",
+    "csh",
+    "shadow_obj",
+    "trace_obj",
+    "cstype",
+    "bevel",
+    "c_interp",
+    "d_interp",
+];
+
 fn parse_numbers<'a>(
     words: impl Iterator<Item = &'a str>,
     line: usize,
@@ -463,6 +505,35 @@ fn parse_mtl(
             });
             current = Some(name);
             continue;
+        }
+        // The contract: a non-finite or negative number anywhere in an MTL
+        // is an error, whatever the statement. A texture map's options
+        // (`-o`, `-s`, `-t` offsets, `-mm` base) are signed by the format,
+        // so there only a non-finite one is; its last word is the file.
+        let map =
+            keyword.starts_with("map_") || matches!(keyword, "bump" | "disp" | "decal" | "refl");
+        let numeric: Vec<&str> = content.split_whitespace().skip(1).collect();
+        let checked = if map {
+            &numeric[..numeric.len().saturating_sub(1)]
+        } else {
+            &numeric[..]
+        };
+        for w in checked {
+            let Ok(x) = w.parse::<f64>() else {
+                continue;
+            };
+            let message = if !x.is_finite() {
+                format!("`{keyword}`: `{w}` is not a finite number")
+            } else if x < 0.0 && !map {
+                format!("`{keyword}`: {w} is negative")
+            } else {
+                continue;
+            };
+            return Err(Error::Parse {
+                path: path.to_path_buf(),
+                line,
+                message,
+            });
         }
         if !matches!(keyword, "Ka" | "Kd" | "Ks" | "Ns") {
             continue;
@@ -643,6 +714,98 @@ mod tests {
         assert_eq!(m.polygons[1].line, 9);
         assert!(err("v 0 0 \\\n0\nv 1 0 0\nv 0 1 0\nf 1 2 \\\n 9\n")
             .starts_with("m.obj: line 5: vertex index 9"));
+    }
+
+    /// A line continued many times is one statement (read in one buffer:
+    /// the old way copied the line so far at every piece).
+    #[test]
+    fn a_line_continued_many_times_is_one_face() {
+        let n = 20_000;
+        let text = format!(
+            "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3 \\\n{}2\nf 1 \\\n 2 x\n",
+            "1 \\\n".repeat(n)
+        );
+        let e = err(&text);
+        assert!(e.starts_with(&format!("m.obj: line {}: ", n + 6)), "{e}");
+        let m = parse(&text[..text.rfind("f 1").unwrap()]).unwrap();
+        assert_eq!(m.polygons.len(), 1);
+        assert_eq!(m.polygons[0].count as usize, n + 4);
+        assert_eq!(m.polygons[0].line, 4);
+    }
+
+    /// A non-finite number is an error in any statement (curves, surfaces,
+    /// smoothing groups, unknown ones), but not a name that reads as one.
+    #[test]
+    fn non_finite_numbers_anywhere_are_errors_but_names_are_not_numbers() {
+        let tri = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
+        for (line, word) in [
+            ("vp inf 0 0", "inf"),
+            ("vp nan", "nan"),
+            ("curv 0 inf 1 2", "inf"),
+            ("parm u NaN 1", "NaN"),
+            ("deg 1e400", "1e400"),
+            ("s nan", "nan"),
+            ("l 1 -infinity", "-infinity"),
+            ("whatever 1 inf", "inf"),
+        ] {
+            let e = err(&format!("{tri}{line}\n"));
+            let keyword = line.split(' ').next().unwrap();
+            assert_eq!(
+                e,
+                format!("m.obj: line 5: `{keyword}`: `{word}` is not a finite number"),
+                "{line}"
+            );
+        }
+        for line in [
+            "o inf",
+            "g nan infinity",
+            "s off",
+            "s 1",
+            "vp 0.5 1e30",
+            "cstype bspline",
+            "bevel off",
+        ] {
+            assert!(parse(&format!("{tri}{line}\n")).is_ok(), "{line}");
+        }
+    }
+
+    /// Any non-finite or negative number in an MTL is an error naming the
+    /// file and line, whatever the statement; texture options may be
+    /// negative (offsets), and a map's last word is its file.
+    #[test]
+    fn mtl_numbers_are_checked_in_every_statement() {
+        let obj = "mtllib a.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl red\nf 1 2 3\n";
+        for (line, message) in [
+            ("d nan", "`d`: `nan` is not a finite number"),
+            ("Ni inf", "`Ni`: `inf` is not a finite number"),
+            ("Tr -0.5", "`Tr`: -0.5 is negative"),
+            ("Ke -1 0 0", "`Ke`: -1 is negative"),
+            ("illum -2", "`illum`: -2 is negative"),
+            ("Ka spectral x.rfl -3", "`Ka`: -3 is negative"),
+            ("Ka xyz nan 0 0", "`Ka`: `nan` is not a finite number"),
+            (
+                "map_Kd -o inf 0 0 t.png",
+                "`map_Kd`: `inf` is not a finite number",
+            ),
+            (
+                "bump -bm 1e999 b.png",
+                "`bump`: `1e999` is not a finite number",
+            ),
+        ] {
+            let e = parse_with(obj, Some(&format!("newmtl red\nKd 1 0 0\n{line}\n")))
+                .unwrap_err()
+                .to_string();
+            assert_eq!(e, format!("a.mtl: line 3: {message}"), "{line}");
+        }
+        for line in [
+            "map_Kd -o -0.5 0 0 t.png",
+            "map_Kd -mm -0.2 1 nan",
+            "d -halo 0.5",
+            "Ke 0 -0 0",
+        ] {
+            let m = parse_with(obj, Some(&format!("newmtl red\nKd 1 0 0\n{line}\n")));
+            assert!(m.is_ok(), "{line}: {m:?}");
+        }
     }
 
     /// `mtllib "a b.mtl"` reads `a b.mtl`.

@@ -793,6 +793,11 @@ fn weld_key(p: Vec3) -> [u32; 3] {
 /// file's `vn` by the normal matrix where given; otherwise the normalised
 /// sum of the normals of the faces at that position within `crease_deg`;
 /// zero-length ones replaced by the face normal.
+/// How many faces at one position make [`compute_corner_normals`]
+/// remember its sums there (below it, measuring every pair is cheaper than
+/// hashing).
+const REMEMBER_FROM: usize = 32;
+
 fn compute_corner_normals(
     mesh: &Mesh,
     faces: &[WorldFace],
@@ -861,6 +866,16 @@ fn compute_corner_normals(
             a.cross(b).length().atan2(dot) <= crease + 1e-9
         }
     };
+    // Where many faces meet at one position (a fan's hub, a cone's apex,
+    // a face repeated many times), the sums are remembered. A face with a
+    // nonzero unit normal is within the crease angle of itself (its cross
+    // product with itself is exactly zero), so which faces its sum takes,
+    // and in which order, depends only on its unit normal's bits; with
+    // `crease_deg = 180` every face with a nonzero normal is within, so
+    // only on the position. The same sums, so the same bits, without
+    // remeasuring every pair.
+    let every_face_within = crease_deg >= 180.0;
+    let mut remembered: HashMap<(usize, [u64; 3]), DVec3> = HashMap::default();
     let mut out = vec![Vec3::ZERO; mesh.corners.len()];
     for (f, poly) in mesh.polygons.iter().enumerate() {
         let face = &faces[f];
@@ -868,18 +883,32 @@ fn compute_corner_normals(
         for (k, c) in mesh.corners_of(poly).iter().enumerate() {
             let n = match c.normal {
                 Some(i) => *normal_from_model * mesh.normals[i as usize].as_dvec3(),
-                None => {
-                    let mut sum = DVec3::ZERO;
-                    if let Some(w) = weld_of(c) {
-                        for &g in &at[start[w]..start[w + 1]] {
-                            let u = units[g as usize];
-                            if g as usize == f || (u != DVec3::ZERO && within(own, u)) {
-                                sum += normals64[g as usize];
+                None => match weld_of(c) {
+                    None => DVec3::ZERO,
+                    Some(w) => {
+                        let here = &at[start[w]..start[w + 1]];
+                        let sum = || {
+                            let mut sum = DVec3::ZERO;
+                            for &g in here {
+                                let u = units[g as usize];
+                                if g as usize == f || (u != DVec3::ZERO && within(own, u)) {
+                                    sum += normals64[g as usize];
+                                }
                             }
+                            sum
+                        };
+                        if here.len() >= REMEMBER_FROM && own != DVec3::ZERO {
+                            let key = if every_face_within {
+                                [0; 3]
+                            } else {
+                                own.to_array().map(f64::to_bits)
+                            };
+                            *remembered.entry((w, key)).or_insert_with(sum)
+                        } else {
+                            sum()
                         }
                     }
-                    sum
-                }
+                },
             };
             let unit = n.normalize_or_zero();
             out[poly.first as usize + k] = if unit == DVec3::ZERO || !unit.is_finite() {
@@ -1596,6 +1625,39 @@ pub(crate) mod tests {
                 }
             }
             meshes.push((label.to_string(), parse_obj(&text)));
+        }
+        // Many faces at one position (past `REMEMBER_FROM`): a planar fan
+        // (one unit normal), a cone (every normal different) with each
+        // face twice and a zero-area face at the apex, and one triangle
+        // repeated, so that the remembered sums meet the plain twin.
+        {
+            let n = REMEMBER_FROM + 8;
+            let ring = |z: f64| {
+                (0..n)
+                    .map(|i| {
+                        let a = std::f64::consts::TAU * i as f64 / n as f64;
+                        format!("v {} {} {z}\n", a.cos(), a.sin())
+                    })
+                    .collect::<String>()
+            };
+            let spokes = |twice: bool| {
+                (0..n)
+                    .map(|i| {
+                        let f = format!("f 1 {} {}\n", i + 2, (i + 1) % n + 2);
+                        if twice {
+                            f.repeat(2)
+                        } else {
+                            f
+                        }
+                    })
+                    .collect::<String>()
+            };
+            let fan = format!("v 0 0 0\n{}{}", ring(0.0), spokes(false));
+            let cone = format!("v 0 0 1\n{}{}f 1 1 2\n", ring(0.0), spokes(true));
+            let repeated = format!("v 0 0 0\nv 1 0 0\nv 0 1 0\n{}", "f 1 2 3\n".repeat(n));
+            for (label, text) in [("fan", fan), ("cone", cone), ("repeated", repeated)] {
+                meshes.push((label.to_string(), parse_obj(&text)));
+            }
         }
         let mut seed = 4242u64;
         let mut rnd = |n: u64| {
