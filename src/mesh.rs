@@ -121,7 +121,7 @@ impl Mesh {
 
         // A UTF-8 byte-order mark some editors write is not a keyword.
         let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-        let mut lines = text.lines().enumerate();
+        let mut lines = lines_of(text).enumerate();
         // A continued line's pieces, appended (one buffer for the file, so
         // that a line continued many times costs its length, not its
         // square).
@@ -369,6 +369,16 @@ impl Mesh {
 }
 
 /// Parses the numbers after a keyword; each must be a finite f32.
+/// A file's lines: ended by LF or CRLF, or (a file with no LF at all, as
+/// classic Mac OS wrote them) by CR.
+fn lines_of(text: &str) -> Box<dyn Iterator<Item = &str> + '_> {
+    if text.contains('\r') && !text.contains('\n') {
+        Box::new(text.split('\r'))
+    } else {
+        Box::new(text.lines())
+    }
+}
+
 /// The OBJ statements whose words are names (of groups, objects, files,
 /// libraries, curve types or switches), not numbers.
 const NAMES: [&str; 14] = [
@@ -490,7 +500,7 @@ fn parse_mtl(
 ) -> Result<()> {
     let mut current: Option<String> = None;
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-    for (i, raw) in text.lines().enumerate() {
+    for (i, raw) in lines_of(text).enumerate() {
         let line = i + 1;
         let content = raw.split('#').next().unwrap_or("");
         let mut words = content.split_whitespace();
@@ -714,6 +724,26 @@ mod tests {
         assert_eq!(m.polygons[1].line, 9);
         assert!(err("v 0 0 \\\n0\nv 1 0 0\nv 0 1 0\nf 1 2 \\\n 9\n")
             .starts_with("m.obj: line 5: vertex index 9"));
+    }
+
+    /// A file with CR alone ending its lines (classic Mac OS) reads as
+    /// one with LF, errors naming the same lines; so does its MTL.
+    #[test]
+    fn carriage_returns_alone_end_lines() {
+        let obj = "mtllib a.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl red\nf 1 2 3\n";
+        let mtl = "newmtl red\nKd 1 0 0\n";
+        let lf = parse_with(obj, Some(mtl)).unwrap();
+        let cr = parse_with(&obj.replace('\n', "\r"), Some(&mtl.replace('\n', "\r"))).unwrap();
+        assert_eq!(
+            (cr.positions.clone(), cr.polygons.len()),
+            (lf.positions.clone(), 1)
+        );
+        assert_eq!(cr.materials[1].kd, Vec3::X);
+        assert_eq!(
+            err("v 0 0 0\rv 1 0 0\rv 0 x 0\r"),
+            err("v 0 0 0\nv 1 0 0\nv 0 x 0\n")
+        );
+        assert!(err("v 0 0 0\rv 1 0 0\rv 0 x 0\r").starts_with("m.obj: line 3: "));
     }
 
     /// A line continued many times is one statement (read in one buffer:
