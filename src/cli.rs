@@ -431,7 +431,9 @@ fn render_to(
 ) -> Result<(), Error> {
     let start = Instant::now();
     let (world, mut renderer) = placed_on_threads(loaded, threads, "rendering");
-    let (frame, stats) = renderer.render(&loaded.scene, &world, &Options::default());
+    let (frame, stats) = with_progress(&mut renderer, |r| {
+        r.render(&loaded.scene, &world, &Options::default())
+    });
     write_and_say(&frame, output, loaded, "", start.elapsed())?;
     if show_stats {
         eprintln!(
@@ -448,6 +450,43 @@ fn render_to(
         );
     }
     Ok(())
+}
+
+/// Runs `render` on `renderer`, showing on stderr (when it is a terminal,
+/// and once the frame has taken a second) the share of its rows done;
+/// the line is cleared when the frame is made.
+fn with_progress<T>(renderer: &mut Renderer, render: impl FnOnce(&mut Renderer) -> T) -> T {
+    use std::io::IsTerminal;
+    use std::sync::atomic::{AtomicBool, Ordering};
+    if !std::io::stderr().is_terminal() {
+        return render(renderer);
+    }
+    let progress = renderer.progress();
+    let finished = AtomicBool::new(false);
+    std::thread::scope(|scope| {
+        let watcher = scope.spawn(|| {
+            let start = Instant::now();
+            let mut shown = false;
+            while !finished.load(Ordering::Relaxed) {
+                std::thread::park_timeout(std::time::Duration::from_millis(250));
+                let (done, rows) = progress.rows();
+                if start.elapsed().as_secs() >= 1 && rows > 0 && !finished.load(Ordering::Relaxed) {
+                    eprint!(
+                        "\rscanline: rendering, {}% of {rows} rows",
+                        done * 100 / rows
+                    );
+                    shown = true;
+                }
+            }
+            if shown {
+                eprint!("\r{:60}\r", "");
+            }
+        });
+        let out = render(renderer);
+        finished.store(true, Ordering::Relaxed);
+        watcher.thread().unpark();
+        out
+    })
 }
 
 /// `loaded` placed for its shading mode, and a renderer on `threads`

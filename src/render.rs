@@ -448,9 +448,40 @@ pub struct Renderer {
     scratch: Scratch,
 }
 
+/// How far the frame a [`Renderer`] is making has got: pixel rows finished
+/// of the frame's rows (read from another thread while it renders, for a
+/// progress display; no effect on any byte).
+#[derive(Debug, Default)]
+pub struct Progress {
+    rows_done: AtomicU64,
+    rows: AtomicU64,
+}
+
+impl Progress {
+    /// Pixel rows finished and the frame's rows (0 and 0 before the first
+    /// frame's band pass starts).
+    pub fn rows(&self) -> (u64, u64) {
+        (
+            self.rows_done.load(Ordering::Relaxed),
+            self.rows.load(Ordering::Relaxed),
+        )
+    }
+
+    fn start(&self, rows: u32) {
+        self.rows_done.store(0, Ordering::Relaxed);
+        self.rows.store(u64::from(rows), Ordering::Relaxed);
+    }
+
+    fn finished(&self, rows: usize) {
+        self.rows_done.fetch_add(rows as u64, Ordering::Relaxed);
+    }
+}
+
 /// The buffers a [`Renderer`] reuses.
 #[derive(Default)]
 struct Scratch {
+    /// Shared with [`Renderer::progress`]'s callers.
+    progress: std::sync::Arc<Progress>,
     verts: Vec<TransformedVertex>,
     set: Frameset,
     /// One band buffer per worker thread.
@@ -497,6 +528,12 @@ impl Renderer {
             rayon::current_num_threads,
             rayon::ThreadPool::current_num_threads,
         )
+    }
+
+    /// A handle on the progress of the frame being rendered (the same for
+    /// every frame of this renderer): another thread may poll it.
+    pub fn progress(&self) -> std::sync::Arc<Progress> {
+        std::sync::Arc::clone(&self.scratch.progress)
     }
 
     /// Renders one frame (`options.threads` is ignored: the renderer's
@@ -570,6 +607,7 @@ fn render_inner(
     let band_sample_rows = i64::from(rows_per_band) * i64::from(scene.samples);
     let n_bands = scene.height.div_ceil(rows_per_band) as usize;
     let direct = direct_flat(scene, options, want_surfaces);
+    scratch.progress.start(scene.height);
     build_setups(
         &ctx,
         &grid,
@@ -589,6 +627,7 @@ fn render_inner(
         scratch.bands.resize_with(threads, Default::default);
     }
     let Scratch {
+        progress,
         set,
         bands,
         flat,
@@ -611,6 +650,7 @@ fn render_inner(
         rows_per_band,
         direct,
         buffers: bands,
+        progress,
         ids: want_surfaces.then(|| {
             std::sync::Mutex::new(vec![
                 NONE;
@@ -1674,6 +1714,8 @@ struct Bands<'a> {
     buffers: &'a [std::sync::Mutex<Band>],
     /// Per-sample winners of the whole grid, when asked for.
     ids: Option<std::sync::Mutex<Vec<u32>>>,
+    /// Rows finished, counted as bands finish.
+    progress: &'a Progress,
 }
 
 /// How many triangles ahead the setup loop prefetches vertices.
@@ -1822,6 +1864,7 @@ impl Bands<'_> {
                     tested.fetch_add(st.tested, Ordering::Relaxed);
                     written.fetch_add(st.written, Ordering::Relaxed);
                     shaded.fetch_add(looked_up, Ordering::Relaxed);
+                    self.progress.finished(rgb.len() / row_bytes);
                     return;
                 }
                 sphere::draw_spheres(
@@ -1844,6 +1887,7 @@ impl Bands<'_> {
                 tested.fetch_add(st.tested, Ordering::Relaxed);
                 written.fetch_add(st.written, Ordering::Relaxed);
                 shaded.fetch_add(if immediate { st.written } else { sh }, Ordering::Relaxed);
+                self.progress.finished(rgb.len() / row_bytes);
             });
         stats.samples_tested = tested.into_inner();
         stats.samples_written = written.into_inner();
@@ -2526,6 +2570,42 @@ mod tests {
 
     /// A renderer reports the threads its frames run on: its own pool's
     /// count, or the global pool's for 0.
+    #[test]
+    fn progress_counts_every_row_of_every_frame() {
+        let mesh = crate::prepare::tests::seam_mesh();
+        let world = World {
+            models: vec![crate::prepare::prepare_with(
+                &DMat4::IDENTITY,
+                30.0,
+                &mesh,
+                true,
+            )],
+            vertex_normals: true,
+        };
+        for shading in ["flat", "phong"] {
+            let mut scene = Scene::parse(
+                &format!(
+                    "width = 40\nheight = 37\nshading = \"{shading}\"\n[camera]\neye = [1, 2, 6]\n"
+                ),
+                std::path::Path::new("s.toml"),
+                std::path::Path::new("."),
+            )
+            .unwrap();
+            scene.models = vec![crate::scene::ModelSpec::new("m.obj")];
+            let mut renderer = Renderer::new(2);
+            let progress = renderer.progress();
+            assert_eq!(progress.rows(), (0, 0));
+            for band_rows in [0, 5] {
+                let options = Options {
+                    band_rows,
+                    ..Options::default()
+                };
+                renderer.render(&scene, &world, &options);
+                assert_eq!(progress.rows(), (37, 37), "{shading}, bands of {band_rows}");
+            }
+        }
+    }
+
     #[test]
     fn renderer_reports_its_threads() {
         assert_eq!(Renderer::new(3).threads(), 3);
