@@ -591,7 +591,19 @@ fn parse_mtl(
             )));
             continue;
         }
-        // "Ka r [g b]": g and b default to r.
+        // "Ka r [g b]": g and b default to r. The format gives a colour
+        // one value or three; two (or more than three) is read as said
+        // here, with a warning.
+        if keyword != "Ns" && (nums.len() == 2 || nums.len() > 3) {
+            warnings.push(Warning(format!(
+                "{}: line {line}: `{keyword}` has {} values (a colour has 1 or 3); read as r = {}, g = {}, b = {}",
+                path.display(),
+                nums.len(),
+                nums[0],
+                nums[1],
+                nums.get(2).unwrap_or(&nums[0]),
+            )));
+        }
         let colour = || {
             Vec3::new(
                 nums[0],
@@ -907,6 +919,20 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("a.mtl: line 3: `Ns`: -3 is negative"), "{e}");
+        let m = parse_with(obj, Some("newmtl red\nKd 0.5 0.25\n")).unwrap();
+        assert_eq!(m.materials[1].kd, Vec3::new(0.5, 0.25, 0.5));
+        assert!(
+            m.warnings.iter().any(|w| w.0
+                == "a.mtl: line 2: `Kd` has 2 values (a colour has 1 or 3); read as r = 0.5, g = 0.25, b = 0.5"),
+            "{:?}",
+            m.warnings
+        );
+        let m = parse_with(obj, Some("newmtl red\nKd 0.5\nKs 1 0 0\n")).unwrap();
+        assert!(
+            !m.warnings.iter().any(|w| w.0.contains("values")),
+            "{:?}",
+            m.warnings
+        );
         let m = parse_with(obj, Some("newmtl red\nKd one two\n")).unwrap();
         assert!(m
             .warnings
