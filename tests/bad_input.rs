@@ -249,6 +249,21 @@ fn obj_cases() -> Vec<Case> {
             "m.obj: line 4: `vt`: `inf` is not a finite number",
         ),
         obj_case(
+            "inf in a curve's parameter vertex",
+            with_tri("vp inf 0 0\n"),
+            "m.obj: line 4: `vp`: `inf` is not a finite number",
+        ),
+        obj_case(
+            "nan as a smoothing group",
+            with_tri("s nan\n"),
+            "m.obj: line 4: `s`: `nan` is not a finite number",
+        ),
+        obj_case(
+            "nan in an unknown statement",
+            with_tri("curv 0 nan 1 2\n"),
+            "m.obj: line 4: `curv`: `nan` is not a finite number",
+        ),
+        obj_case(
             "coordinate overflowing f32",
             "v 1e39 0 0\n",
             "m.obj: line 1: `v`: `1e39` overflows a 32-bit float",
@@ -379,6 +394,24 @@ fn mtl_cases() -> Vec<Case> {
             "newmtl red\n\nNs 1e39\n",
             Expect::Error,
             "scanline: error: a.mtl: line 3: `Ns`: `1e39` is not a finite number",
+        ),
+        mtl_case(
+            "NaN dissolve in MTL",
+            "newmtl red\nKd 1 0 0\nd nan\n",
+            Expect::Error,
+            "scanline: error: a.mtl: line 3: `d`: `nan` is not a finite number",
+        ),
+        mtl_case(
+            "negative emission in MTL",
+            "newmtl red\nKe -1 0 0\n",
+            Expect::Error,
+            "scanline: error: a.mtl: line 2: `Ke`: -1 is negative",
+        ),
+        mtl_case(
+            "infinite texture option in MTL",
+            "newmtl red\nmap_Kd -o inf 0 0 t.png\n",
+            Expect::Error,
+            "scanline: error: a.mtl: line 2: `map_Kd`: `inf` is not a finite number",
         ),
         mtl_case(
             "negative number in MTL",
