@@ -1,14 +1,19 @@
 //! Errors: one enum for every stage, whose messages name the file, line, key
 //! or flag (ARCHITECTURE.md "Habits" 4). The library never panics, prints or
 //! exits on bad input; it returns one of these.
+//!
+//! Messages quote the input (a token, a key, a file name); every control
+//! character in them (an ESC that would recolour the terminal, a carriage
+//! return that would overwrite the line) is shown escaped, as `\u{1b}`, by
+//! the one `Display` of [`Error`] and [`Warning`].
 
+use std::fmt::{self, Write as _};
 use std::path::PathBuf;
 
 /// Every way a render can fail. `Display` is one line that names where.
-#[derive(Debug, thiserror::Error)]
+#[derive(Debug)]
 pub enum Error {
     /// A file could not be read or written.
-    #[error("{}: {message}", path.display())]
     Io {
         /// The file.
         path: PathBuf,
@@ -16,7 +21,6 @@ pub enum Error {
         message: String,
     },
     /// The scene file is not valid TOML.
-    #[error("{}: line {line}: invalid TOML: {message}", path.display())]
     Toml {
         /// The scene file.
         path: PathBuf,
@@ -26,7 +30,6 @@ pub enum Error {
         message: String,
     },
     /// A scene key is unknown, has the wrong type or an invalid value.
-    #[error("{}: `{key}`: {message}", path.display())]
     SceneKey {
         /// The scene file (or the .obj given instead of one).
         path: PathBuf,
@@ -36,7 +39,6 @@ pub enum Error {
         message: String,
     },
     /// An OBJ or MTL file is malformed at a known line.
-    #[error("{}: line {line}: {message}", path.display())]
     Parse {
         /// The model or material file.
         path: PathBuf,
@@ -46,7 +48,6 @@ pub enum Error {
         message: String,
     },
     /// A model file is malformed as a whole (no line to name).
-    #[error("{}: {message}", path.display())]
     Model {
         /// The model file.
         path: PathBuf,
@@ -54,7 +55,6 @@ pub enum Error {
         message: String,
     },
     /// A command-line flag has an invalid value.
-    #[error("{flag}: {message}")]
     Flag {
         /// The flag, e.g. `--width`.
         flag: String,
@@ -62,7 +62,6 @@ pub enum Error {
         message: String,
     },
     /// Encoding the image failed.
-    #[error("{}: cannot encode PNG: {message}", path.display())]
     Encode {
         /// The output file.
         path: PathBuf,
@@ -70,8 +69,63 @@ pub enum Error {
         message: String,
     },
     /// The preview window could not be opened or failed.
-    #[error("window: {0}")]
     Window(String),
+}
+
+impl fmt::Display for Error {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let mut out = Escaped(f);
+        match self {
+            Error::Io { path, message } | Error::Model { path, message } => {
+                write!(out, "{}: {message}", path.display())
+            }
+            Error::Toml {
+                path,
+                line,
+                message,
+            } => write!(
+                out,
+                "{}: line {line}: invalid TOML: {message}",
+                path.display()
+            ),
+            Error::SceneKey { path, key, message } => {
+                write!(out, "{}: `{key}`: {message}", path.display())
+            }
+            Error::Parse {
+                path,
+                line,
+                message,
+            } => write!(out, "{}: line {line}: {message}", path.display()),
+            Error::Flag { flag, message } => write!(out, "{flag}: {message}"),
+            Error::Encode { path, message } => {
+                write!(out, "{}: cannot encode PNG: {message}", path.display())
+            }
+            Error::Window(message) => write!(out, "window: {message}"),
+        }
+    }
+}
+
+impl std::error::Error for Error {}
+
+/// A writer into a formatter that shows each control character
+/// (`char::is_control`) as its escape, `\u{1b}`, so that bytes quoted from
+/// an input file cannot drive the terminal the message is printed on.
+struct Escaped<'a, 'b>(&'a mut fmt::Formatter<'b>);
+
+impl fmt::Write for Escaped<'_, '_> {
+    fn write_str(&mut self, s: &str) -> fmt::Result {
+        if !s.contains(char::is_control) {
+            return self.0.write_str(s);
+        }
+        for c in s.chars() {
+            if c.is_control() {
+                write!(self.0, "{}", c.escape_unicode())?;
+            } else {
+                self.0.write_char(c)?;
+            }
+        }
+        Ok(())
+    }
 }
 
 /// `Result` with this crate's [`Error`].
@@ -124,8 +178,66 @@ pub fn not_a_file(meta: &std::fs::Metadata) -> Option<&'static str> {
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Warning(pub String);
 
-impl std::fmt::Display for Warning {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.0)
+impl fmt::Display for Warning {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        Escaped(f).write_str(&self.0)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::path::Path;
+
+    use crate::mesh::Mesh;
+    use crate::scene::{Material, Scene};
+
+    fn obj(text: &str) -> crate::error::Result<Mesh> {
+        Mesh::parse(
+            text,
+            Path::new("m.obj"),
+            &Material::MODEL_DEFAULT,
+            &mut |_| Err("missing".into()),
+        )
+    }
+
+    /// Control bytes quoted from an input (an ANSI colour sequence, a
+    /// carriage return, a bell) are shown escaped in errors and warnings,
+    /// which still name the file and the line or key.
+    #[test]
+    fn quoted_control_characters_are_escaped() {
+        let got = obj("v 0 0 0\nv 1 \x1b[31mRED\x1b[0m 0\n")
+            .err()
+            .map(|e| e.to_string())
+            .unwrap_or_default();
+        assert!(!got.contains(char::is_control), "{got:?}");
+        assert!(
+            got.starts_with("m.obj: line 2: `v`: cannot parse `\\u{1b}[31mRED\\u{1b}[0m`"),
+            "{got:?}"
+        );
+
+        let m = obj("v 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl a\rb\x07\nf 1 2 3\n").unwrap();
+        let shown: Vec<String> = m.warnings.iter().map(ToString::to_string).collect();
+        assert!(
+            shown.iter().any(|w| w.contains("`a\\u{d}b\\u{7}`")),
+            "{shown:?}"
+        );
+        assert!(shown.iter().all(|w| !w.contains(char::is_control)));
+
+        for (toml, want) in [
+            (
+                "shading = \"\\u001b[2J\"",
+                "scene.toml: `shading`: expected flat, faceted, gouraud or phong, got \"\\u{1b}[2J\"",
+            ),
+            ("\"a\\u0007\" = 1", "scene.toml: `a\\u{7}`: unknown key"),
+        ] {
+            let got = Scene::parse(toml, Path::new("scene.toml"), Path::new(""))
+                .err()
+                .map(|e| e.to_string())
+                .unwrap_or_default();
+            assert!(
+                !got.contains(char::is_control) && got.starts_with(want),
+                "{toml:?} gave {got:?}"
+            );
+        }
     }
 }
