@@ -7,7 +7,7 @@
 
 use std::path::{Path, PathBuf};
 
-use glam::Vec3;
+use glam::{DVec3, Vec3};
 use toml::{Table, Value};
 
 use crate::error::{Error, Result};
@@ -651,6 +651,41 @@ fn fmt3(v: Vec3) -> String {
     format!("[{}, {}, {}]", v.x, v.y, v.z)
 }
 
+/// Whether `up` is exactly parallel to `target - eye`, in exact arithmetic
+/// on the f32 values: each component of `(target - eye) x up = target x up
+/// - eye x up` is a sum of four products of two f32 values, each exact in
+/// f64, and the sum is tested for 0 without rounding. (A test on the
+/// normalised view direction would let rounding decide: with the default
+/// eye, `up = [2.2, 1.6, 3.8]` gives a right vector of 2e-16.)
+fn exactly_parallel_to(target: Vec3, eye: Vec3, up: Vec3) -> bool {
+    let (t, e, u) = (target.as_dvec3(), eye.as_dvec3(), up.as_dvec3());
+    [
+        [t.y * u.z, -(t.z * u.y), -(e.y * u.z), e.z * u.y],
+        [t.z * u.x, -(t.x * u.z), -(e.z * u.x), e.x * u.z],
+        [t.x * u.y, -(t.y * u.x), -(e.x * u.y), e.y * u.x],
+    ]
+    .iter()
+    .all(|terms| sums_to_zero(*terms))
+}
+
+/// Whether `xs` sums to exactly 0: Shewchuk's expansion sum, whose two-sums
+/// lose nothing (the values here are far from overflow) and whose
+/// non-overlapping terms sum to 0 only when every one is 0.
+fn sums_to_zero(xs: [f64; 4]) -> bool {
+    let mut terms = [0.0f64; 4];
+    for (n, &x) in xs.iter().enumerate() {
+        let mut q = x;
+        for h in &mut terms[..n] {
+            let s = q + *h;
+            let b = s - q;
+            *h = (q - (s - b)) + (*h - b);
+            q = s;
+        }
+        terms[n] = q;
+    }
+    terms.iter().all(|&h| h == 0.0)
+}
+
 /// The camera rules of SCENE.md, as (key, message) so that both the file
 /// reader and [`Scene::validate`] report them the same way.
 fn check_camera(c: &Camera) -> std::result::Result<(), (&'static str, String)> {
@@ -675,15 +710,18 @@ fn check_camera(c: &Camera) -> std::result::Result<(), (&'static str, String)> {
     if c.eye == c.target {
         return Err(("target", "must differ from eye".into()));
     }
-    let dir = (c.target.as_dvec3() - c.eye.as_dvec3()).normalize();
-    let up = c.up.as_dvec3().normalize();
-    if !dir.is_finite() || !up.is_finite() {
+    // No tolerance: `up` is refused when it is exactly parallel to
+    // `target - eye` (the contract's rule), or when the look-at's own basis
+    // cannot be built from it (`forward x up` rounds to zero or is too short
+    // to normalise). Every camera that passes has a finite view matrix.
+    let basis = crate::transform::camera_basis(c);
+    if !(basis.forward.is_finite() && basis.forward != DVec3::ZERO) {
         return Err((
             "target",
             "eye and target are too close to define a view direction".into(),
         ));
     }
-    if up.cross(dir).length() < 1e-6 {
+    if exactly_parallel_to(c.target, c.eye, c.up) || !basis.is_finite() {
         return Err((
             "up",
             format!(
@@ -988,6 +1026,44 @@ mod tests {
             assert!(
                 !got.contains('\n'),
                 "{text:?} gave a multi-line message {got:?}"
+            );
+        }
+    }
+
+    /// `up` nearly parallel to the view direction has no hidden tolerance:
+    /// 1e-6 (and a subnormal 1e-45) off the view axis gives a camera with
+    /// finite matrices that renders; exactly parallel is an error, also where
+    /// the normalised view direction would leave a rounding-noise right
+    /// vector (the default eye with `up` along it).
+    #[test]
+    fn up_is_parallel_only_exactly() {
+        for up in ["[0.000001, 1.0, 0.0]", "[1e-45, 1, 0]", "[0, 1, -1e-6]"] {
+            let text = format!(
+                "width = 16\nheight = 12\n[camera]\neye = [0, 5, 0]\nup = {up}\n[[sphere]]"
+            );
+            let scene = parse(&text).unwrap_or_else(|e| panic!("{up}: {e}"));
+            scene.validate().unwrap();
+            let view = crate::transform::view_from_world(&scene.camera);
+            let clip = crate::transform::clip_from_world(&scene.camera, 16, 12);
+            assert!(view.is_finite() && clip.is_finite(), "{up}");
+            let loaded = crate::render::Loaded::new(scene).unwrap();
+            let (frame, _) = crate::render::render(&loaded, &crate::render::Options::default());
+            assert!(
+                frame.rgb.iter().any(|&b| b != 0),
+                "{up}: the sphere is drawn"
+            );
+        }
+        for camera in [
+            "eye = [0, 5, 0]",
+            "eye = [0, 5, 0]\nup = [0, -3, 0]",
+            "up = [2.2, 1.6, 3.8]",
+            "up = [-4.4, -3.2, -7.6]",
+            "eye = [1, 2, 3]\ntarget = [2, 4, 6]\nup = [-0.5, -1, -1.5]",
+        ] {
+            let got = err(&format!("[camera]\n{camera}"));
+            assert!(
+                got.contains("`camera.up`: is parallel to the view direction"),
+                "{camera:?} gave {got:?}"
             );
         }
     }

@@ -51,13 +51,45 @@ pub fn normal_from_model(world_from_model: &DMat4) -> DMat3 {
     DMat3::from_mat4(*world_from_model).inverse().transpose()
 }
 
+/// The camera's unit axes in world space, as the look-at builds them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CameraBasis {
+    /// `normalize(target - eye)`: the view direction (the camera's -Z).
+    pub forward: DVec3,
+    /// `normalize(forward x up)`: the camera's +X.
+    pub right: DVec3,
+    /// `right x forward`: the camera's +Y, the scene's `up` made orthogonal.
+    pub up: DVec3,
+}
+
+/// The basis of [`view_from_world`], in f64 from the camera's f32 values
+/// (the reference renderer writes the same formula out on its own). The
+/// scene's camera check calls this very function and refuses `up` parallel
+/// to the view direction exactly when [`CameraBasis::is_finite`] fails, so
+/// no tolerance of its own can disagree with what is built here.
+pub fn camera_basis(camera: &Camera) -> CameraBasis {
+    let forward = (camera.target.as_dvec3() - camera.eye.as_dvec3()).normalize();
+    let right = forward.cross(camera.up.as_dvec3()).normalize();
+    let up = right.cross(forward);
+    CameraBasis { forward, right, up }
+}
+
+impl CameraBasis {
+    /// Whether every axis is finite and none is zero: `normalize` of a zero
+    /// (or too short) vector gives NaN or infinity, never a quiet zero, but
+    /// both are ruled out.
+    pub fn is_finite(&self) -> bool {
+        [self.forward, self.right, self.up]
+            .iter()
+            .all(|v| v.is_finite() && *v != DVec3::ZERO)
+    }
+}
+
 /// Right-handed look-at: the camera sits at `eye` and looks down its -Z
 /// towards `target`, with +Y as close to `up` as possible.
 pub fn view_from_world(camera: &Camera) -> DMat4 {
     let eye = camera.eye.as_dvec3();
-    let forward = (camera.target.as_dvec3() - eye).normalize();
-    let right = forward.cross(camera.up.as_dvec3()).normalize();
-    let up = right.cross(forward);
+    let CameraBasis { forward, right, up } = camera_basis(camera);
     // Rows: right, up, -forward; the translation moves the eye to the origin.
     DMat4::from_cols(
         DVec4::new(right.x, up.x, -forward.x, 0.0),
