@@ -333,7 +333,7 @@ impl Scene {
             source: source.to_path_buf(),
             width: r.size("width", defaults.width)?,
             height: r.size("height", defaults.height)?,
-            background: r.color("background", defaults.background)?,
+            background: r.vec3("background", defaults.background, Range::COLOUR)?,
             shading: r.choice(
                 "shading",
                 defaults.shading,
@@ -342,7 +342,7 @@ impl Scene {
             )?,
             cull: r.choice("cull", defaults.cull, Cull::parse, "auto, back or none")?,
             samples: r.samples("samples", defaults.samples)?,
-            ambient: r.non_negative_vec3("ambient", defaults.ambient)?,
+            ambient: r.vec3("ambient", defaults.ambient, Range::NON_NEGATIVE)?,
             camera: defaults.camera,
             lights: defaults.lights.clone(),
             models: Vec::new(),
@@ -471,7 +471,8 @@ impl<'a> Reader<'a> {
         }
     }
 
-    fn number_of(&self, k: &str, v: &Value) -> Result<f32> {
+    /// One number of key `k` as the file writes it: a finite f64.
+    fn written(&self, k: &str, v: &Value) -> Result<f64> {
         let x = match v {
             Value::Float(x) => *x,
             #[allow(clippy::cast_precision_loss)]
@@ -480,67 +481,92 @@ impl<'a> Reader<'a> {
                 return Err(self.err(k, format!("expected a number, found {}", type_name(other))))
             }
         };
-        #[allow(clippy::cast_possible_truncation)]
-        let x32 = x as f32;
         if !x.is_finite() {
             return Err(self.err(k, format!("must be a finite number, got {x}")));
         }
-        if !x32.is_finite() {
-            return Err(self.err(k, format!("{x} overflows a 32-bit float")));
-        }
-        Ok(x32)
+        Ok(x)
     }
 
-    fn number(&mut self, k: &'static str, default: f32) -> Result<f32> {
-        match self.get(k) {
-            None => Ok(default),
-            Some(v) => self.number_of(k, v),
+    /// Every number of the scene file is read here: key `k`, one number
+    /// (`N = 1`) or an array of `N`, or `default` when absent. `range` is
+    /// checked on the numbers as written, then each is rounded to f32, which
+    /// must neither overflow nor underflow to 0 (a nonzero subnormal is
+    /// kept), and `range` is checked once more on the rounded values (so
+    /// that `fov_y_deg = 179.99999999`, 180 as an f32, is refused too).
+    /// Returns the f32 values and the values as written.
+    fn numbers<const N: usize>(
+        &mut self,
+        k: &'static str,
+        default: [f32; N],
+        range: Range,
+    ) -> Result<([f32; N], [f64; N])> {
+        let mut written = default.map(as_written);
+        if let Some(v) = self.get(k) {
+            let items = match v {
+                _ if N == 1 => std::slice::from_ref(v),
+                Value::Array(items) if items.len() == N => items.as_slice(),
+                Value::Array(items) => {
+                    return Err(self.err(
+                        k,
+                        format!(
+                            "expected an array of {N} numbers, found {} items",
+                            items.len()
+                        ),
+                    ))
+                }
+                other => {
+                    return Err(self.err(
+                        k,
+                        format!(
+                            "expected an array of {N} numbers, found {}",
+                            type_name(other)
+                        ),
+                    ))
+                }
+            };
+            for (w, item) in written.iter_mut().zip(items) {
+                *w = self.written(k, item)?;
+            }
         }
-    }
-
-    fn vec3(&mut self, k: &'static str, default: Vec3) -> Result<Vec3> {
-        let Some(v) = self.get(k) else {
-            return Ok(default);
-        };
-        let Value::Array(items) = v else {
-            return Err(self.err(
-                k,
-                format!("expected an array of 3 numbers, found {}", type_name(v)),
-            ));
-        };
-        if items.len() != 3 {
+        if !written.iter().all(|&x| (range.holds)(x)) {
+            return Err(self.err(k, format!("{}, got {}", range.says, show(&written))));
+        }
+        let mut value = [0.0f32; N];
+        for (v, &x) in value.iter_mut().zip(&written) {
+            #[allow(clippy::cast_possible_truncation)]
+            let x32 = x as f32;
+            if !x32.is_finite() {
+                return Err(self.err(k, format!("`{}` overflows a 32-bit float", show(&[x]))));
+            }
+            if x32 == 0.0 && x != 0.0 {
+                return Err(self.err(
+                    k,
+                    format!("`{}` underflows a 32-bit float (rounds to 0)", show(&[x])),
+                ));
+            }
+            *v = x32;
+        }
+        let rounded = value.map(f64::from);
+        if !rounded.iter().all(|&x| (range.holds)(x)) {
             return Err(self.err(
                 k,
                 format!(
-                    "expected an array of 3 numbers, found {} items",
-                    items.len()
+                    "{}, got {}, which is {} at 32-bit float precision",
+                    range.says,
+                    show(&written),
+                    show(&rounded)
                 ),
             ));
         }
-        let mut out = [0.0f32; 3];
-        for (o, item) in out.iter_mut().zip(items) {
-            *o = self.number_of(k, item)?;
-        }
-        Ok(Vec3::from(out))
+        Ok((value, written))
     }
 
-    fn color(&mut self, k: &'static str, default: Vec3) -> Result<Vec3> {
-        let c = self.vec3(k, default)?;
-        if c.min_element() < 0.0 || c.max_element() > 1.0 {
-            return Err(self.err(
-                k,
-                format!("a colour must be within [0, 1], got {}", fmt3(c)),
-            ));
-        }
-        Ok(c)
+    fn number(&mut self, k: &'static str, default: f32, range: Range) -> Result<f32> {
+        Ok(self.numbers(k, [default], range)?.0[0])
     }
 
-    fn non_negative_vec3(&mut self, k: &'static str, default: Vec3) -> Result<Vec3> {
-        let c = self.vec3(k, default)?;
-        if c.min_element() < 0.0 {
-            return Err(self.err(k, format!("must not be negative, got {}", fmt3(c))));
-        }
-        Ok(c)
+    fn vec3(&mut self, k: &'static str, default: Vec3, range: Range) -> Result<Vec3> {
+        Ok(Vec3::from(self.numbers(k, default.to_array(), range)?.0))
     }
 
     fn integer(&mut self, k: &'static str) -> Result<Option<i64>> {
@@ -647,6 +673,80 @@ impl<'a> Reader<'a> {
     }
 }
 
+/// A contract range for every number of a key (SCENE.md "Scene file"),
+/// checked by [`Reader::numbers`] on the value as written and as rounded.
+#[derive(Debug, Clone, Copy)]
+struct Range {
+    holds: fn(f64) -> bool,
+    /// The rule as the message states it.
+    says: &'static str,
+}
+
+impl Range {
+    const ANY: Range = Range {
+        holds: |_| true,
+        says: "",
+    };
+    const POSITIVE: Range = Range {
+        holds: |x| x > 0.0,
+        says: "must be > 0",
+    };
+    const NON_NEGATIVE: Range = Range {
+        holds: |x| x >= 0.0,
+        says: "must not be negative",
+    };
+    const COEFFICIENTS: Range = Range {
+        holds: |x| x >= 0.0,
+        says: "coefficients must not be negative",
+    };
+    const NON_ZERO: Range = Range {
+        holds: |x| x != 0.0,
+        says: "no component may be 0",
+    };
+    const COLOUR: Range = Range {
+        holds: |x| (0.0..=1.0).contains(&x),
+        says: "a colour must be within [0, 1]",
+    };
+    const CREASE: Range = Range {
+        holds: |x| (0.0..=180.0).contains(&x),
+        says: "must be within [0, 180]",
+    };
+    const FOV: Range = Range {
+        holds: |x| x > 0.0 && x < 180.0,
+        says: "must be within (0, 180)",
+    };
+}
+
+/// A default, as the contract writes it: the shortest decimal of the f32
+/// (`0.1`, not `0.10000000149011612`), so that a value written next to it
+/// compares with what the user reads in SCENE.md.
+fn as_written(default: f32) -> f64 {
+    default
+        .to_string()
+        .parse()
+        .unwrap_or_else(|_| f64::from(default))
+}
+
+/// Numbers for a message, as near as can be to how the file wrote them: the
+/// shortest text that reads back as the same f64 (`1e-50`, `180.000000001`),
+/// whole numbers without `.0`; one number bare, more as `[a, b, c]`.
+fn show(xs: &[f64]) -> String {
+    let one = |x: f64| {
+        if x.fract() == 0.0 && x.abs() < 1e16 {
+            format!("{x}")
+        } else {
+            format!("{x:?}")
+        }
+    };
+    match xs {
+        [x] => one(*x),
+        _ => format!(
+            "[{}]",
+            xs.iter().map(|&x| one(x)).collect::<Vec<_>>().join(", ")
+        ),
+    }
+}
+
 fn fmt3(v: Vec3) -> String {
     format!("[{}, {}, {}]", v.x, v.y, v.z)
 }
@@ -736,15 +836,52 @@ fn check_camera(c: &Camera) -> std::result::Result<(), (&'static str, String)> {
 fn read_camera(r: &Reader<'_>) -> Result<Camera> {
     let mut r = Reader::new(r.source, r.prefix.clone(), r.table);
     let d = Camera::default();
+    let (eye, eye_w) = r.numbers("eye", d.eye.to_array(), Range::ANY)?;
+    let (target, target_w) = r.numbers("target", d.target.to_array(), Range::ANY)?;
+    let up = r.vec3("up", d.up, Range::ANY)?;
+    let fov_y_deg = r.number("fov_y_deg", d.fov_y_deg, Range::FOV)?;
+    let ([near], [near_w]) = r.numbers("near", [d.near], Range::POSITIVE)?;
+    let ([far], [far_w]) = r.numbers("far", [d.far], Range::ANY)?;
     let c = Camera {
-        eye: r.vec3("eye", d.eye)?,
-        target: r.vec3("target", d.target)?,
-        up: r.vec3("up", d.up)?,
-        fov_y_deg: r.number("fov_y_deg", d.fov_y_deg)?,
-        near: r.number("near", d.near)?,
-        far: r.number("far", d.far)?,
+        eye: Vec3::from(eye),
+        target: Vec3::from(target),
+        up,
+        fov_y_deg,
+        near,
+        far,
     };
-    r.finish_with(|| check_camera(&c))?;
+    // The pairs are compared as written; two that differ there but not
+    // after rounding to f32 are refused with that reason.
+    let rounding = "the two are equal at 32-bit float precision";
+    r.finish_with(|| {
+        let (near_s, far_s) = (show(&[near_w]), show(&[far_w]));
+        if near_w >= far_w {
+            return Err((
+                "far",
+                format!("must be greater than near ({near_s}), got {far_s}"),
+            ));
+        }
+        if near == far {
+            return Err((
+                "far",
+                format!("must be greater than near ({near_s}), got {far_s}: {rounding}"),
+            ));
+        }
+        if eye_w == target_w {
+            return Err(("target", "must differ from eye".into()));
+        }
+        if c.eye == c.target {
+            return Err((
+                "target",
+                format!(
+                    "must differ from eye, got {} and eye {}: {rounding}",
+                    show(&target_w),
+                    show(&eye_w)
+                ),
+            ));
+        }
+        check_camera(&c)
+    })?;
     Ok(c)
 }
 
@@ -774,7 +911,7 @@ fn read_light(r: &Reader<'_>) -> Result<Light> {
         return Err(r.err("direction", "a light has position or direction, not both"));
     }
     let kind = if has_direction {
-        let dir = r.vec3("direction", Vec3::ZERO)?;
+        let dir = r.vec3("direction", Vec3::ZERO, Range::ANY)?;
         if dir == Vec3::ZERO || !dir.as_dvec3().normalize().is_finite() {
             return Err(r.err("direction", "must not be the zero vector"));
         }
@@ -783,22 +920,14 @@ fn read_light(r: &Reader<'_>) -> Result<Light> {
         let LightKind::Point(p) = d.kind else {
             return Err(r.err("position", "internal: default light is not a point light"));
         };
-        LightKind::Point(r.vec3("position", p)?)
+        LightKind::Point(r.vec3("position", p, Range::ANY)?)
     };
-    let intensity = r.vec3("intensity", d.intensity)?;
-    if intensity.min_element() < 0.0 {
-        return Err(r.err(
-            "intensity",
-            format!("must not be negative, got {}", fmt3(intensity)),
-        ));
-    }
-    let att = r.vec3("attenuation", Vec3::from(d.attenuation))?;
-    if att.min_element() < 0.0 {
-        return Err(r.err(
-            "attenuation",
-            format!("coefficients must not be negative, got {}", fmt3(att)),
-        ));
-    }
+    let intensity = r.vec3("intensity", d.intensity, Range::NON_NEGATIVE)?;
+    let att = r.vec3(
+        "attenuation",
+        Vec3::from(d.attenuation),
+        Range::COEFFICIENTS,
+    )?;
     if att == Vec3::ZERO {
         return Err(r.err("attenuation", "c0, c1 and c2 must not all be 0"));
     }
@@ -816,17 +945,11 @@ fn read_material(r: &mut Reader<'_>, default: Material) -> Result<Material> {
     };
     let mut t = t;
     let m = Material {
-        ka: t.color("ka", default.ka)?,
-        kd: t.color("kd", default.kd)?,
-        ks: t.color("ks", default.ks)?,
-        shininess: t.number("shininess", default.shininess)?,
+        ka: t.vec3("ka", default.ka, Range::COLOUR)?,
+        kd: t.vec3("kd", default.kd, Range::COLOUR)?,
+        ks: t.vec3("ks", default.ks, Range::COLOUR)?,
+        shininess: t.number("shininess", default.shininess, Range::NON_NEGATIVE)?,
     };
-    if m.shininess < 0.0 {
-        return Err(t.err(
-            "shininess",
-            format!("must not be negative, got {}", m.shininess),
-        ));
-    }
     t.finish()?;
     Ok(m)
 }
@@ -838,25 +961,13 @@ fn read_model(r: &Reader<'_>, base: &Path) -> Result<ModelSpec> {
     let path = base.join(rel);
     let m = ModelSpec {
         fit: r.boolean("fit", d.fit)?,
-        scale: r.vec3("scale", d.scale)?,
-        rotate_deg: r.vec3("rotate_deg", d.rotate_deg)?,
-        translate: r.vec3("translate", d.translate)?,
-        crease_deg: r.number("crease_deg", d.crease_deg)?,
+        scale: r.vec3("scale", d.scale, Range::NON_ZERO)?,
+        rotate_deg: r.vec3("rotate_deg", d.rotate_deg, Range::ANY)?,
+        translate: r.vec3("translate", d.translate, Range::ANY)?,
+        crease_deg: r.number("crease_deg", d.crease_deg, Range::CREASE)?,
         material: read_material(&mut r, d.material)?,
         path,
     };
-    if m.scale.x == 0.0 || m.scale.y == 0.0 || m.scale.z == 0.0 {
-        return Err(r.err(
-            "scale",
-            format!("no component may be 0, got {}", fmt3(m.scale)),
-        ));
-    }
-    if !(0.0..=180.0).contains(&m.crease_deg) {
-        return Err(r.err(
-            "crease_deg",
-            format!("must be within [0, 180], got {}", m.crease_deg),
-        ));
-    }
     let unreadable = crate::error::check_input(&m.path)
         .err()
         .map(|e| r.err("path", format!("cannot read {}: {e}", m.path.display())));
@@ -871,13 +982,10 @@ fn read_sphere(r: &Reader<'_>) -> Result<Sphere> {
     let mut r = Reader::new(r.source, r.prefix.clone(), r.table);
     let d = Sphere::default();
     let s = Sphere {
-        center: r.vec3("center", d.center)?,
-        radius: r.number("radius", d.radius)?,
+        center: r.vec3("center", d.center, Range::ANY)?,
+        radius: r.number("radius", d.radius, Range::POSITIVE)?,
         material: read_material(&mut r, d.material)?,
     };
-    if s.radius <= 0.0 {
-        return Err(r.err("radius", format!("must be > 0, got {}", s.radius)));
-    }
     r.finish()?;
     Ok(s)
 }
@@ -1028,6 +1136,117 @@ mod tests {
                 "{text:?} gave a multi-line message {got:?}"
             );
         }
+    }
+    /// SCENE.md's ranges hold for the numbers as written, not as rounded to
+    /// f32; a nonzero number that underflows to 0, like one that overflows,
+    /// is an error naming the key; pairs that must differ and differ only
+    /// below f32 precision say so. Messages quote the number as written.
+    #[test]
+    fn numbers_are_checked_as_written() {
+        let cases = [
+            (
+                "[camera]\nnear = 1e-50",
+                "`camera.near`: `1e-50` underflows a 32-bit float (rounds to 0)",
+            ),
+            (
+                "[camera]\nnear = -1e-50",
+                "`camera.near`: must be > 0, got -1e-50",
+            ),
+            (
+                "[camera]\nfov_y_deg = 1e-46",
+                "`camera.fov_y_deg`: `1e-46` underflows",
+            ),
+            (
+                "[[sphere]]\nradius = 1e-46",
+                "`sphere[0].radius`: `1e-46` underflows",
+            ),
+            (
+                "[[model]]\nscale = [1e-46, 1, 1]",
+                "`model[0].scale`: `1e-46` underflows",
+            ),
+            (
+                "[camera]\nup = [0, 1e-46, 0]",
+                "`camera.up`: `1e-46` underflows",
+            ),
+            (
+                "[[light]]\ndirection = [0, 1e-46, 0]",
+                "`light[0].direction`: `1e-46` underflows",
+            ),
+            (
+                "[[light]]\nattenuation = [1e-46, 0, 0]",
+                "`light[0].attenuation`: `1e-46` underflows",
+            ),
+            (
+                "[[model]]\ncrease_deg = 180.000000001",
+                "`model[0].crease_deg`: must be within [0, 180], got 180.000000001",
+            ),
+            (
+                "background = [1.00000001, 0, 0]",
+                "`background`: a colour must be within [0, 1], got [1.00000001, 0, 0]",
+            ),
+            (
+                "[[sphere]]\nmaterial = { kd = [0, -1e-50, 0] }",
+                "`sphere[0].material.kd`: a colour must be within [0, 1], got [0, -1e-50, 0]",
+            ),
+            (
+                "ambient = [0, 0, -1e-300]",
+                "`ambient`: must not be negative, got [0, 0, -1e-300]",
+            ),
+            (
+                "[[light]]\nintensity = [-1e-50, 1, 1]",
+                "`light[0].intensity`: must not be negative, got [-1e-50, 1, 1]",
+            ),
+            (
+                "[[light]]\nattenuation = [1, -1e-50, 0]",
+                "`light[0].attenuation`: coefficients must not be negative, got [1, -1e-50, 0]",
+            ),
+            (
+                "[[sphere]]\nmaterial = { shininess = -1e-50 }",
+                "`sphere[0].material.shininess`: must not be negative, got -1e-50",
+            ),
+            (
+                "[camera]\nfov_y_deg = 179.99999999",
+                "`camera.fov_y_deg`: must be within (0, 180), got 179.99999999, which is 180 \
+                 at 32-bit float precision",
+            ),
+            (
+                "[camera]\nnear = 1\nfar = 1.00000001",
+                "`camera.far`: must be greater than near (1), got 1.00000001: the two are \
+                 equal at 32-bit float precision",
+            ),
+            (
+                "[camera]\nnear = 2\nfar = 1.5",
+                "`camera.far`: must be greater than near (2), got 1.5",
+            ),
+            (
+                "[camera]\nfar = 0.1000000001",
+                "`camera.far`: must be greater than near (0.1), got 0.1000000001: the two",
+            ),
+            (
+                "[camera]\neye = [0, 0, 1]\ntarget = [0, 0, 1.00000001]",
+                "`camera.target`: must differ from eye, got [0, 0, 1.00000001] and eye \
+                 [0, 0, 1]: the two are equal at 32-bit float precision",
+            ),
+            (
+                "[camera]\nfar = 1e39",
+                "`camera.far`: `1e39` overflows a 32-bit float",
+            ),
+        ];
+        for (text, want) in cases {
+            let got = err(text);
+            assert!(
+                got.starts_with("scene.toml: ") && got.contains(want),
+                "{text:?} gave {got:?}, wanted {want:?}"
+            );
+        }
+        // Subnormal f32 values are not 0, and the range ends are in range.
+        let s = parse(
+            "background = [1, 0, 0]\n[camera]\nnear = 1e-40\n[[sphere]]\nradius = 1e-45\n\
+             [[light]]\nattenuation = [1e-45, 0, 0]",
+        )
+        .unwrap();
+        assert!(s.camera.near > 0.0 && s.spheres[0].radius > 0.0);
+        assert!(s.lights[0].attenuation[0] > 0.0);
     }
 
     /// `up` nearly parallel to the view direction has no hidden tolerance:
