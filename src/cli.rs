@@ -276,8 +276,10 @@ where
             terms,
             light,
         }) => {
-            let loaded = load(&input, &overrides)?;
+            let (loaded, inputs) = load_with_inputs(&input, &overrides)?;
             crate::explain::check_light(&loaded.scene, light)?;
+            let output = output.unwrap_or_else(|| default_output(&input));
+            crate::output::check_not_an_input(&output, &inputs)?;
             if let Some(dir) = &terms {
                 // Before rendering, so that a bad folder leaves no image.
                 std::fs::create_dir_all(dir).map_err(|e| Error::Flag {
@@ -285,7 +287,6 @@ where
                     message: format!("cannot make the folder {}: {e}", dir.display()),
                 })?;
             }
-            let output = output.unwrap_or_else(|| default_output(&input));
             if reference {
                 render_reference_to(&loaded, &output, threads)?;
             } else {
@@ -370,8 +371,13 @@ pub fn default_model() -> Result<Loaded, Error> {
 /// Loads a scene file or model, applies the command line's overrides,
 /// validates the result and prints the loader's warnings.
 fn load(input: &Path, overrides: &Overrides) -> Result<Loaded, Error> {
+    Ok(load_with_inputs(input, overrides)?.0)
+}
+
+/// [`load`], and every file read: `input`, each model and MTL file.
+fn load_with_inputs(input: &Path, overrides: &Overrides) -> Result<(Loaded, Vec<PathBuf>), Error> {
     let start = Instant::now();
-    let mut loaded = Loaded::from_path(input)?;
+    let (mut loaded, inputs) = Loaded::from_path_with_inputs(input)?;
     let took = start.elapsed();
     if took.as_secs_f64() >= 1.0 {
         // A big model takes a while to read, and as long again to place:
@@ -388,7 +394,7 @@ fn load(input: &Path, overrides: &Overrides) -> Result<Loaded, Error> {
     for w in &loaded.warnings {
         eprintln!("scanline: warning: {w}");
     }
-    Ok(loaded)
+    Ok((loaded, inputs))
 }
 
 /// Writes `frame` as PNG and says where, with the setting and the time.

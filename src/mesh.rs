@@ -77,14 +77,21 @@ impl Mesh {
     /// Loads an OBJ file and the MTL files it names. `fallback` is the
     /// model's material from the scene.
     pub fn load(path: &Path, fallback: &Material) -> Result<Mesh> {
+        Mesh::load_noting(path, fallback, &mut Vec::new())
+    }
+
+    /// [`Mesh::load`], adding to `read` each MTL file it reads.
+    pub fn load_noting(path: &Path, fallback: &Material, read: &mut Vec<PathBuf>) -> Result<Mesh> {
         let bytes = crate::error::read_input(path).map_err(|e| Error::io(path, &e))?;
         let text = String::from_utf8_lossy(&bytes);
         let base = path.parent().unwrap_or(Path::new(""));
         Mesh::parse(&text, path, fallback, &mut |name: &str| {
             let p = base.join(name);
-            crate::error::read_input(&p)
+            let text = crate::error::read_input(&p)
                 .map(|b| String::from_utf8_lossy(&b).into_owned())
-                .map_err(|e| format!("{}: {e}", p.display()))
+                .map_err(|e| format!("{}: {e}", p.display()))?;
+            read.push(p);
+            Ok(text)
         })
     }
 

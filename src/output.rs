@@ -2,7 +2,7 @@
 //! file beside the target and renamed, so a failure never leaves a partial
 //! image behind (a device or FIFO as the target is written directly).
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use crate::error::{Error, Result};
 use crate::frame::Frame;
@@ -56,6 +56,31 @@ pub fn write_png(frame: &Frame, path: &Path) -> Result<()> {
         let _ = std::fs::remove_file(&tmp);
         Error::io(path, &e)
     })
+}
+
+/// Refuses to write the image over a file it is made from (`render
+/// model.obj -o model.obj` would replace the model with a PNG): an error
+/// naming `--output` when `output` exists and is, canonicalised, the same
+/// path as one of `inputs` (the scene or model given, its models and MTL
+/// files). An output that does not exist yet cannot be an input.
+pub fn check_not_an_input(output: &Path, inputs: &[PathBuf]) -> Result<()> {
+    let Ok(out) = std::fs::canonicalize(output) else {
+        return Ok(());
+    };
+    match inputs
+        .iter()
+        .find(|i| std::fs::canonicalize(i).is_ok_and(|i| i == out))
+    {
+        None => Ok(()),
+        Some(input) => Err(Error::Flag {
+            flag: "--output".into(),
+            message: format!(
+                "refusing to write the image to {}: it is {}, an input of this render",
+                output.display(),
+                input.display()
+            ),
+        }),
+    }
 }
 
 /// Reads a PNG back as a frame (for tests and comparisons).

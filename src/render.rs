@@ -165,10 +165,16 @@ pub struct Loaded {
 impl Loaded {
     /// Loads every model of `scene`.
     pub fn new(scene: Scene) -> Result<Loaded> {
+        Loaded::new_noting(scene, &mut Vec::new())
+    }
+
+    /// [`Loaded::new`], adding to `read` each model and MTL file it reads.
+    pub fn new_noting(scene: Scene, read: &mut Vec<std::path::PathBuf>) -> Result<Loaded> {
         let mut meshes = Vec::with_capacity(scene.models.len());
         let mut warnings = Vec::new();
         for (i, spec) in scene.models.iter().enumerate() {
-            let mesh = Mesh::load(&spec.path, &spec.material)?;
+            read.push(spec.path.clone());
+            let mesh = Mesh::load_noting(&spec.path, &spec.material, read)?;
             check_placed_range(&scene.source, i, spec, &mesh)?;
             warnings.extend(mesh.warnings.iter().cloned());
             meshes.push(mesh);
@@ -183,6 +189,16 @@ impl Loaded {
     /// Loads a scene file or a bare `.obj`.
     pub fn from_path(path: &std::path::Path) -> Result<Loaded> {
         Loaded::new(Scene::load(path)?)
+    }
+
+    /// [`Loaded::from_path`] and every file it read: `path` itself, then
+    /// each model and MTL file.
+    pub fn from_path_with_inputs(
+        path: &std::path::Path,
+    ) -> Result<(Loaded, Vec<std::path::PathBuf>)> {
+        let mut read = vec![path.to_path_buf()];
+        let loaded = Loaded::new_noting(Scene::load(path)?, &mut read)?;
+        Ok((loaded, read))
     }
 }
 

@@ -304,3 +304,63 @@ fn output_to_a_fifo_is_written_into_not_replaced() {
     let left: Vec<_> = std::fs::read_dir(dir.path()).unwrap().collect();
     assert_eq!(left.len(), 1, "a temporary file was left: {left:?}");
 }
+
+/// `-o` (or the default output) naming a file the render reads (the scene
+/// or model given, a model of the scene or an MTL file, however the path is
+/// spelt) is refused with a usage error naming `--output`, and the file is
+/// left as it was; an output that does not exist yet is written.
+#[test]
+fn output_over_an_input_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::create_dir(d.join("sub")).unwrap();
+    let files = [
+        (
+            "m.obj",
+            "mtllib a.mtl\nusemtl red\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",
+        ),
+        ("a.mtl", "newmtl red\nKd 1 0 0\n"),
+        (
+            "s.toml",
+            "width = 8\nheight = 6\n[[model]]\npath = \"m.obj\"\n",
+        ),
+        // Its default output, `m.png` in the current folder, is its model.
+        (
+            "sub/m.toml",
+            "width = 8\nheight = 6\n[[model]]\npath = \"../m.png\"\n",
+        ),
+        ("m.png", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n"),
+    ];
+    for (name, text) in files {
+        std::fs::write(d.join(name), text).unwrap();
+    }
+    let cases: [&[&str]; 7] = [
+        &["render", "m.obj", "-o", "m.obj"],
+        &["render", "m.obj", "--output", "./sub/../m.obj"],
+        &["render", "m.obj", "-o", "a.mtl"],
+        &["render", "s.toml", "-o", "s.toml"],
+        &["render", "s.toml", "-o", "m.obj"],
+        &["render", "s.toml", "-o", "a.mtl", "--reference"],
+        &["render", "sub/m.toml"],
+    ];
+    for args in cases {
+        let o = run(d, args);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(
+            err.contains("--output: refusing to write the image to"),
+            "{args:?}: {err}"
+        );
+        assert!(!err.contains("wrote"), "{args:?}: {err}");
+    }
+    for (name, text) in files {
+        assert_eq!(
+            std::fs::read_to_string(d.join(name)).unwrap(),
+            text,
+            "{name} was changed"
+        );
+    }
+    let o = run(d, &["render", "s.toml", "-o", "new.png"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(scanline::output::read_png(&d.join("new.png")).is_ok());
+}
