@@ -538,7 +538,7 @@ fn scene_cases() -> Vec<Case> {
         scene_case(
             "far overflowing f32",
             "[camera]\nfar = 1e39\n",
-            "s.toml: `camera.far`: 1000000000000000000000000000000000000000 overflows a 32-bit float",
+            "s.toml: `camera.far`: `1e39` overflows a 32-bit float",
         ),
         scene_case(
             "translate overflowing f32",
@@ -790,7 +790,8 @@ fn scene_cases() -> Vec<Case> {
             "deeply nested arrays",
             // 10 000 levels: the parser's recursion limit, not a stack overflow.
             {
-                let s: &'static str = Box::leak(format!("a = {}", "[".repeat(10_000)).into_boxed_str());
+                let s: &'static str =
+                    Box::leak(format!("a = {}", "[".repeat(10_000)).into_boxed_str());
                 s
             },
             "s.toml: line 1: invalid TOML: ",
@@ -820,13 +821,24 @@ fn scene_cases() -> Vec<Case> {
         Case {
             name: "output folder does not exist",
             files: vec![("m.obj", with_tri("f 1 2 3\n"))],
-            args: vec!["m.obj", "--width", "8", "--height", "8", "-o", "out/no/x.png"],
+            args: vec![
+                "m.obj",
+                "--width",
+                "8",
+                "--height",
+                "8",
+                "-o",
+                "out/no/x.png",
+            ],
             expect: Expect::Error,
             want: vec!["out/no/x.png: No such file or directory"],
         },
         Case {
             name: "output is a folder",
-            files: vec![("m.obj", with_tri("f 1 2 3\n")), ("out/x.png/keep", Vec::new())],
+            files: vec![
+                ("m.obj", with_tri("f 1 2 3\n")),
+                ("out/x.png/keep", Vec::new()),
+            ],
             args: vec!["m.obj", "--width", "8", "--height", "8", "-o", "out/x.png"],
             expect: Expect::Error,
             want: vec!["out/x.png: "],
