@@ -793,6 +793,36 @@ fn weld_key(p: Vec3) -> [u32; 3] {
 /// file's `vn` by the normal matrix where given; otherwise the normalised
 /// sum of the normals of the faces at that position within `crease_deg`;
 /// zero-length ones replaced by the face normal.
+/// Whether every pair of the nonzero unit normals of faces `here` has a
+/// computed dot product above `cos_crease + 1e-6` (so that
+/// [`compute_corner_normals`]' `within` says yes by its first test), shown
+/// without measuring the pairs: every normal is within an angle `t` of
+/// their normalised mean, so any two are within `2 t`, and
+/// `cos(2 t)`, less margins far above the rounding of these unit vectors'
+/// products (1e-15), is above the bound. A fan or a shallow cap passes; a
+/// set that the crease really splits does not.
+fn pairs_all_within(here: &[u32], units: &[DVec3], cos_crease: f64) -> bool {
+    let nonzero = || {
+        here.iter()
+            .map(|&g| units[g as usize])
+            .filter(|u| *u != DVec3::ZERO)
+    };
+    let axis = nonzero()
+        .fold(DVec3::ZERO, |a, u| a + u)
+        .normalize_or_zero();
+    if axis == DVec3::ZERO {
+        return false;
+    }
+    let nearest = nonzero().map(|u| axis.dot(u)).fold(f64::INFINITY, f64::min);
+    // cos of the widest angle to the axis, on the safe side.
+    let c = nearest - 1e-12;
+    if c.is_nan() || c <= 0.0 {
+        return false;
+    }
+    let t = c.min(1.0).acos();
+    (2.0 * t).cos() - 1e-12 > cos_crease + 1e-6
+}
+
 /// How many faces at one position make [`compute_corner_normals`]
 /// remember its sums there (below it, measuring every pair is cheaper than
 /// hashing).
@@ -875,6 +905,11 @@ fn compute_corner_normals(
     // only on the position. The same sums, so the same bits, without
     // remeasuring every pair.
     let every_face_within = crease_deg >= 180.0;
+    // Per welded position (with `REMEMBER_FROM` faces or more): whether
+    // every pair of its faces' nonzero unit normals is within the crease
+    // angle by `within`'s first test, found from a cone around their mean
+    // that holds them all (0: not yet known, 1: no, 2: yes).
+    let mut all_within = vec![0u8; welded];
     let mut remembered: HashMap<(usize, [u64; 3]), DVec3> = HashMap::default();
     let mut out = vec![Vec3::ZERO; mesh.corners.len()];
     for (f, poly) in mesh.polygons.iter().enumerate() {
@@ -898,7 +933,14 @@ fn compute_corner_normals(
                             sum
                         };
                         if here.len() >= REMEMBER_FROM && own != DVec3::ZERO {
-                            let key = if every_face_within {
+                            if all_within[w] == 0 {
+                                all_within[w] = if pairs_all_within(here, &units, cos_crease) {
+                                    2
+                                } else {
+                                    1
+                                };
+                            }
+                            let key = if every_face_within || all_within[w] == 2 {
                                 [0; 3]
                             } else {
                                 own.to_array().map(f64::to_bits)
@@ -1653,9 +1695,16 @@ pub(crate) mod tests {
                     .collect::<String>()
             };
             let fan = format!("v 0 0 0\n{}{}", ring(0.0), spokes(false));
+            // A shallow cap: every normal a little off the axis.
+            let cap = format!("v 0 0 0.05\n{}{}", ring(0.0), spokes(false));
             let cone = format!("v 0 0 1\n{}{}f 1 1 2\n", ring(0.0), spokes(true));
             let repeated = format!("v 0 0 0\nv 1 0 0\nv 0 1 0\n{}", "f 1 2 3\n".repeat(n));
-            for (label, text) in [("fan", fan), ("cone", cone), ("repeated", repeated)] {
+            for (label, text) in [
+                ("fan", fan),
+                ("cap", cap),
+                ("cone", cone),
+                ("repeated", repeated),
+            ] {
                 meshes.push((label.to_string(), parse_obj(&text)));
             }
         }
