@@ -1806,7 +1806,8 @@ impl Bands<'_> {
                     None => own.insert(Band::default()),
                 };
                 let row0 = i64::try_from(b).unwrap_or(0) * band_sample_rows;
-                let rows = i64::try_from(rgb.len() / row_bytes).unwrap_or(0) * s;
+                let pixel_rows = rgb.len() / row_bytes;
+                let rows = i64::try_from(pixel_rows).unwrap_or(0) * s;
                 let touched = match touched_box {
                     Some(t) => Touched::clipped((t[0], t[1]), (t[2], t[3]), row0, rows, grid.cols),
                     None => Touched::all(grid.cols, rows),
@@ -1875,35 +1876,37 @@ impl Bands<'_> {
                         }
                     }
                 }
-                if direct {
+                let band_shaded = if direct {
                     band.unpack_colours(rgb, bg);
-                    tested.fetch_add(st.tested, Ordering::Relaxed);
-                    written.fetch_add(st.written, Ordering::Relaxed);
-                    shaded.fetch_add(looked_up, Ordering::Relaxed);
-                    self.progress.finished(rgb.len() / row_bytes);
-                    return;
-                }
-                sphere::draw_spheres(
-                    band,
-                    grid,
-                    self.spheres,
-                    set.end_id(),
-                    immediate.then_some(shader),
-                    &mut st,
-                );
-                let mut sh = 0u64;
-                band.resolve(grid, shader, scene.background, rgb, &mut sh);
-                if let Some(ids) = &self.ids {
-                    let mut ids = ids
-                        .lock()
-                        .unwrap_or_else(std::sync::PoisonError::into_inner);
-                    let start = usize::try_from(row0 * grid.cols).unwrap_or(0);
-                    ids[start..start + band.id.len()].copy_from_slice(&band.id);
-                }
+                    looked_up
+                } else {
+                    sphere::draw_spheres(
+                        band,
+                        grid,
+                        self.spheres,
+                        set.end_id(),
+                        immediate.then_some(shader),
+                        &mut st,
+                    );
+                    let mut sh = 0u64;
+                    band.resolve(grid, shader, scene.background, rgb, &mut sh);
+                    if let Some(ids) = &self.ids {
+                        let mut ids = ids
+                            .lock()
+                            .unwrap_or_else(std::sync::PoisonError::into_inner);
+                        let start = usize::try_from(row0 * grid.cols).unwrap_or(0);
+                        ids[start..start + band.id.len()].copy_from_slice(&band.id);
+                    }
+                    if immediate {
+                        st.written
+                    } else {
+                        sh
+                    }
+                };
                 tested.fetch_add(st.tested, Ordering::Relaxed);
                 written.fetch_add(st.written, Ordering::Relaxed);
-                shaded.fetch_add(if immediate { st.written } else { sh }, Ordering::Relaxed);
-                self.progress.finished(rgb.len() / row_bytes);
+                shaded.fetch_add(band_shaded, Ordering::Relaxed);
+                self.progress.finished(pixel_rows);
             });
         stats.samples_tested = tested.into_inner();
         stats.samples_written = written.into_inner();
