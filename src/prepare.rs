@@ -789,10 +789,6 @@ fn weld_key(p: Vec3) -> [u32; 3] {
     [bits(p.x), bits(p.y), bits(p.z)]
 }
 
-/// Unit world vertex normal of every corner (SCENE.md "Normals"): the
-/// file's `vn` by the normal matrix where given; otherwise the normalised
-/// sum of the normals of the faces at that position within `crease_deg`;
-/// zero-length ones replaced by the face normal.
 /// Whether every pair of the nonzero unit normals of faces `here` has a
 /// computed dot product above `cos_crease + 1e-6` (so that
 /// [`compute_corner_normals`]' `within` says yes by its first test), shown
@@ -828,6 +824,10 @@ fn pairs_all_within(here: &[u32], units: &[DVec3], cos_crease: f64) -> bool {
 /// hashing).
 const REMEMBER_FROM: usize = 32;
 
+/// Unit world vertex normal of every corner (SCENE.md "Normals"): the
+/// file's `vn` by the normal matrix where given; otherwise the normalised
+/// sum of the normals of the faces at that position within `crease_deg`;
+/// zero-length ones replaced by the face normal.
 fn compute_corner_normals(
     mesh: &Mesh,
     faces: &[WorldFace],
@@ -902,14 +902,14 @@ fn compute_corner_normals(
     // product with itself is exactly zero), so which faces its sum takes,
     // and in which order, depends only on its unit normal's bits; with
     // `crease_deg = 180` every face with a nonzero normal is within, so
-    // only on the position. The same sums, so the same bits, without
-    // remeasuring every pair.
+    // only on the position, as it does where every pair of a position's
+    // nonzero unit normals is within by `within`'s first test (found from
+    // a cone around their mean that holds them all). The same sums, so the
+    // same bits, without remeasuring every pair.
     let every_face_within = crease_deg >= 180.0;
-    // Per welded position (with `REMEMBER_FROM` faces or more): whether
-    // every pair of its faces' nonzero unit normals is within the crease
-    // angle by `within`'s first test, found from a cone around their mean
-    // that holds them all (0: not yet known, 1: no, 2: yes).
-    let mut all_within = vec![0u8; welded];
+    // Per welded position with `REMEMBER_FROM` faces or more, once known:
+    // whether every face with a nonzero normal is within of every other.
+    let mut all_within: Vec<Option<bool>> = vec![None; welded];
     let mut remembered: HashMap<(usize, [u64; 3]), DVec3> = HashMap::default();
     let mut out = vec![Vec3::ZERO; mesh.corners.len()];
     for (f, poly) in mesh.polygons.iter().enumerate() {
@@ -933,14 +933,10 @@ fn compute_corner_normals(
                             sum
                         };
                         if here.len() >= REMEMBER_FROM && own != DVec3::ZERO {
-                            if all_within[w] == 0 {
-                                all_within[w] = if pairs_all_within(here, &units, cos_crease) {
-                                    2
-                                } else {
-                                    1
-                                };
-                            }
-                            let key = if every_face_within || all_within[w] == 2 {
+                            let by_position = *all_within[w].get_or_insert_with(|| {
+                                every_face_within || pairs_all_within(here, &units, cos_crease)
+                            });
+                            let key = if by_position {
                                 [0; 3]
                             } else {
                                 own.to_array().map(f64::to_bits)
@@ -1674,14 +1670,12 @@ pub(crate) mod tests {
         // repeated, so that the remembered sums meet the plain twin.
         {
             let n = REMEMBER_FROM + 8;
-            let ring = |z: f64| {
-                (0..n)
-                    .map(|i| {
-                        let a = std::f64::consts::TAU * i as f64 / n as f64;
-                        format!("v {} {} {z}\n", a.cos(), a.sin())
-                    })
-                    .collect::<String>()
-            };
+            let ring = (0..n)
+                .map(|i| {
+                    let a = std::f64::consts::TAU * i as f64 / n as f64;
+                    format!("v {} {} 0\n", a.cos(), a.sin())
+                })
+                .collect::<String>();
             let spokes = |twice: bool| {
                 (0..n)
                     .map(|i| {
@@ -1694,10 +1688,10 @@ pub(crate) mod tests {
                     })
                     .collect::<String>()
             };
-            let fan = format!("v 0 0 0\n{}{}", ring(0.0), spokes(false));
+            let fan = format!("v 0 0 0\n{ring}{}", spokes(false));
             // A shallow cap: every normal a little off the axis.
-            let cap = format!("v 0 0 0.05\n{}{}", ring(0.0), spokes(false));
-            let cone = format!("v 0 0 1\n{}{}f 1 1 2\n", ring(0.0), spokes(true));
+            let cap = format!("v 0 0 0.05\n{ring}{}", spokes(false));
+            let cone = format!("v 0 0 1\n{ring}{}f 1 1 2\n", spokes(true));
             let repeated = format!("v 0 0 0\nv 1 0 0\nv 0 1 0\n{}", "f 1 2 3\n".repeat(n));
             for (label, text) in [
                 ("fan", fan),
