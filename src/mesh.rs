@@ -375,7 +375,6 @@ impl Mesh {
     }
 }
 
-/// Parses the numbers after a keyword; each must be a finite f32.
 /// A file's lines: ended by LF or CRLF, or (a file with no LF at all, as
 /// classic Mac OS wrote them) by CR.
 fn lines_of(text: &str) -> Box<dyn Iterator<Item = &str> + '_> {
@@ -387,12 +386,11 @@ fn lines_of(text: &str) -> Box<dyn Iterator<Item = &str> + '_> {
 }
 
 /// The OBJ statements whose words are names (of groups, objects, files,
-/// libraries, curve types or switches), not numbers.
-const NAMES: [&str; 14] = [
+/// libraries, curve types or switches), not numbers (`usemtl` and
+/// `mtllib` are read by their own arms).
+const NAMES: [&str; 12] = [
     "o",
     "g",
-    "usemtl",
-    "mtllib",
     "usemap",
     "maplib",
     "call",
@@ -405,6 +403,7 @@ const NAMES: [&str; 14] = [
     "d_interp",
 ];
 
+/// Parses the numbers after a keyword; each must be a finite f32.
 fn parse_numbers<'a>(
     words: impl Iterator<Item = &'a str>,
     line: usize,
@@ -529,13 +528,11 @@ fn parse_mtl(
         // so there only a non-finite one is; its last word is the file.
         let map =
             keyword.starts_with("map_") || matches!(keyword, "bump" | "disp" | "decal" | "refl");
-        let numeric: Vec<&str> = content.split_whitespace().skip(1).collect();
-        let checked = if map {
-            &numeric[..numeric.len().saturating_sub(1)]
-        } else {
-            &numeric[..]
-        };
-        for w in checked {
+        let n = words.clone().count();
+        for w in words
+            .clone()
+            .take(if map { n.saturating_sub(1) } else { n })
+        {
             let Ok(x) = w.parse::<f64>() else {
                 continue;
             };
@@ -563,18 +560,13 @@ fn parse_mtl(
                 break;
             }
             match w.parse::<f32>() {
+                // Finite as written (checked above, with negatives) but
+                // not as an f32: `1e39`.
                 Ok(x) if !x.is_finite() => {
                     return Err(Error::Parse {
                         path: path.to_path_buf(),
                         line,
                         message: format!("`{keyword}`: `{w}` is not a finite number"),
-                    })
-                }
-                Ok(x) if x < 0.0 => {
-                    return Err(Error::Parse {
-                        path: path.to_path_buf(),
-                        line,
-                        message: format!("`{keyword}`: {w} is negative"),
                     })
                 }
                 Ok(x) => nums.push(x),
