@@ -827,7 +827,8 @@ const REMEMBER_FROM: usize = 32;
 /// Unit world vertex normal of every corner (SCENE.md "Normals"): the
 /// file's `vn` by the normal matrix where given; otherwise the normalised
 /// sum of the normals of the faces at that position within `crease_deg`;
-/// zero-length ones replaced by the face normal.
+/// zero-length ones replaced by the face normal. The corners of a face with
+/// a zero normal, which has no triangles, take that zero normal.
 fn compute_corner_normals(
     mesh: &Mesh,
     faces: &[WorldFace],
@@ -918,6 +919,12 @@ fn compute_corner_normals(
         for (k, c) in mesh.corners_of(poly).iter().enumerate() {
             let n = match c.normal {
                 Some(i) => *normal_from_model * mesh.normals[i as usize].as_dvec3(),
+                // A face with a zero normal has no triangles, so its
+                // corners' normals are never read: they take its own (zero)
+                // normal rather than a sum over every face at the position
+                // (which, for many such faces at one position, would be
+                // quadratic).
+                None if face.is_degenerate() => DVec3::ZERO,
                 None => match weld_of(c) {
                     None => DVec3::ZERO,
                     Some(w) => {
@@ -1472,6 +1479,9 @@ pub(crate) mod tests {
             for (k, c) in mesh.corners_of(poly).iter().enumerate() {
                 let n = match c.normal {
                     Some(i) => *normal_from_model * mesh.normals[i as usize].as_dvec3(),
+                    // A degenerate face is never drawn: its corners take
+                    // its (zero) normal, whatever the faces around it.
+                    None if face.is_degenerate() => DVec3::ZERO,
                     None => {
                         let mut sum = DVec3::ZERO;
                         if let Some(list) =
@@ -1693,7 +1703,23 @@ pub(crate) mod tests {
             let cap = format!("v 0 0 0.05\n{ring}{}", spokes(false));
             let cone = format!("v 0 0 1\n{ring}{}f 1 1 2\n", spokes(true));
             let repeated = format!("v 0 0 0\nv 1 0 0\nv 0 1 0\n{}", "f 1 2 3\n".repeat(n));
+            // The fan with zero-area faces at its hub (a spoke twice, and
+            // three collinear corners) between its faces.
+            let degenerate = format!(
+                "v 0 0 0\n{ring}v 0.5 0 0\n{}",
+                (0..n)
+                    .map(|i| format!(
+                        "f 1 {} {}\nf 1 {} {}\nf 1 {} 2\n",
+                        i + 2,
+                        (i + 1) % n + 2,
+                        i + 2,
+                        i + 2,
+                        n + 2
+                    ))
+                    .collect::<String>()
+            );
             for (label, text) in [
+                ("degenerate hub", degenerate),
                 ("fan", fan),
                 ("cap", cap),
                 ("cone", cone),
@@ -2293,5 +2319,31 @@ pub(crate) mod tests {
         ];
         let tris = triangulate(&pts, DVec3::Z);
         assert!((check_cover(&pts, &tris) - 4.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn many_zero_area_faces_at_one_position_take_their_zero_normal() {
+        // 100 000 zero-area faces (collinear corners) at the position of
+        // one real triangle's first corner: the real triangle's normals
+        // are its face normal at every crease, the degenerate faces'
+        // corners zero (they have no triangles). Summing over every face
+        // at the position for each degenerate face took minutes.
+        let n = 100_000;
+        let mut text = String::from("v 0 0 0\nv 1 0 0\nv 0 1 0\n");
+        for i in 0..=n {
+            let t = 2.0 + f64::from(i) / 1024.0;
+            text += &format!("v {t} {t} 0\n");
+        }
+        text += "f 1 2 3\n";
+        for i in 0..n {
+            text += &format!("f 1 {} {}\n", i + 4, i + 5);
+        }
+        let mesh = parse_obj(&text);
+        for crease in [0.0f32, 60.0, 180.0] {
+            let w = prepare_with(&DMat4::IDENTITY, crease, &mesh, true);
+            assert_eq!(w.triangles.len(), 1, "crease {crease}");
+            assert_eq!(&w.corner_normals[..3], &[Vec3::Z; 3], "crease {crease}");
+            assert!(w.corner_normals[3..].iter().all(|&v| v == Vec3::ZERO));
+        }
     }
 }
