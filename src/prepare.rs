@@ -939,7 +939,9 @@ fn compute_corner_normals(
                             }
                             sum
                         };
-                        if here.len() >= REMEMBER_FROM && own != DVec3::ZERO {
+                        // `own` is nonzero here: a face whose unit normal
+                        // is zero is degenerate and took the arm above.
+                        if here.len() >= REMEMBER_FROM {
                             let by_position = *all_within[w].get_or_insert_with(|| {
                                 every_face_within || pairs_all_within(here, &units, cos_crease)
                             });
