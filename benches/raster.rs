@@ -17,7 +17,7 @@ use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
-use scanline::frame::Frame;
+use scanline::frame::{Floor, Frame};
 use scanline::render::{Loaded, Options, Renderer, World};
 use scanline::scene::Shading;
 
@@ -45,8 +45,9 @@ fn bunny_scene(dir: &Path, width: u32, height: u32, shading: Shading) -> (String
     (name, loaded)
 }
 
-/// The memory floor: clear a colour + depth pair, then one depth-tested
-/// write of every pixel, written to be as fast as plain safe Rust makes it
+/// The memory floor ([`Floor`]): clear a colour + depth pair, then one
+/// depth-tested write of every pixel, written to be as fast as plain safe
+/// Rust makes it
 /// (32-bit colours, as minifb's buffer holds them; branch-free selects that
 /// the compiler vectorises). `clear+write` is the floor every ratio is taken
 /// against. `clear+write-rgb8` is the same work on 3-byte colours (the
@@ -56,26 +57,13 @@ fn bunny_scene(dir: &Path, width: u32, height: u32, shading: Shading) -> (String
 fn floor(c: &mut Criterion) {
     let mut g = c.benchmark_group("floor");
     for (w, h) in [(1920usize, 1080usize), (3840, 2160)] {
-        let mut color = vec![0u32; w * h];
+        let mut floor = Floor::new(w * h);
         let mut depth = vec![0f32; w * h];
         g.throughput(Throughput::Elements((w * h) as u64));
         g.bench_function(format!("clear+write@{w}x{h}"), |b| {
             b.iter(|| {
-                let z0 = black_box(0.5f32);
-                // Alternating depths, so that the compiler cannot hoist the
-                // test out of the loop.
-                let zs = [z0, z0 + 1e-7];
-                let rgb = black_box(0x00c8_6432u32);
-                color.fill(0);
-                depth.fill(0.0);
-                for (c2, d2) in color.chunks_exact_mut(2).zip(depth.chunks_exact_mut(2)) {
-                    for j in 0..2 {
-                        let pass = zs[j] > d2[j];
-                        d2[j] = if pass { zs[j] } else { d2[j] };
-                        c2[j] = if pass { rgb } else { c2[j] };
-                    }
-                }
-                black_box((&color, &depth));
+                floor.pass(black_box(0.5f32), black_box(0x00c8_6432u32));
+                black_box(floor.buffers());
             })
         });
         let mut color = vec![[0u8; 3]; w * h];

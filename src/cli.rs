@@ -510,6 +510,16 @@ fn placed_on_threads(loaded: &Loaded, threads: usize, doing: &str) -> (World, Re
     (world, renderer)
 }
 
+/// `x` with `decimals` decimals, or `null` where JSON has no number for it
+/// (NaN, infinite: a floor pass too short for the clock).
+fn json_number(x: f64, decimals: usize) -> String {
+    if x.is_finite() {
+        format!("{x:.decimals$}")
+    } else {
+        "null".into()
+    }
+}
+
 /// Frame times and counters of `scanline bench`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BenchReport {
@@ -521,6 +531,10 @@ pub struct BenchReport {
     pub threads: usize,
     /// Frame times in milliseconds, sorted.
     pub times_ms: Vec<f64>,
+    /// Times of the memory floor ([`crate::frame::Floor`]) of the frame's
+    /// samples on one thread, one a frame, each the second of two passes
+    /// made right after its frame; milliseconds, sorted.
+    pub floor_ms: Vec<f64>,
     /// Counters of the last frame.
     pub stats: crate::render::Stats,
 }
@@ -537,11 +551,21 @@ impl BenchReport {
         self.times_ms.get(i).copied().unwrap_or(f64::NAN)
     }
 
+    /// The fastest floor pass.
+    pub fn floor_min(&self) -> f64 {
+        self.floor_ms.first().copied().unwrap_or(f64::NAN)
+    }
+
+    /// The fastest frame as a multiple of the fastest floor pass.
+    pub fn floor_ratio(&self) -> f64 {
+        self.pick(0.0) / self.floor_min()
+    }
+
     /// One JSON object.
     pub fn json(&self) -> String {
         let s = &self.stats;
         format!(
-            "{{\"scene\":{:?},\"width\":{},\"height\":{},\"samples\":{},\"shading\":\"{}\",\"threads\":{},\"frames\":{},\"min_ms\":{:.4},\"median_ms\":{:.4},\"max_ms\":{:.4},\"triangles_in\":{},\"culled\":{},\"clipped\":{},\"rejected\":{},\"drawn\":{},\"samples_tested\":{},\"samples_written\":{},\"samples_shaded\":{},\"overdraw\":{:.4}}}",
+            "{{\"scene\":{:?},\"width\":{},\"height\":{},\"samples\":{},\"shading\":\"{}\",\"threads\":{},\"frames\":{},\"min_ms\":{:.4},\"median_ms\":{:.4},\"max_ms\":{:.4},\"triangles_in\":{},\"culled\":{},\"clipped\":{},\"rejected\":{},\"drawn\":{},\"samples_tested\":{},\"samples_written\":{},\"samples_shaded\":{},\"overdraw\":{:.4},\"floor_min_ms\":{},\"floor_ratio\":{}}}",
             self.name,
             self.setting.0,
             self.setting.1,
@@ -560,7 +584,9 @@ impl BenchReport {
             s.samples_tested,
             s.samples_written,
             s.samples_shaded,
-            self.overdraw()
+            self.overdraw(),
+            json_number(self.floor_min(), 4),
+            json_number(self.floor_ratio(), 3),
         )
     }
 
@@ -599,13 +625,20 @@ impl std::fmt::Display for BenchReport {
             "triangles: in {}, culled {}, clipped {}, rejected {}, drawn {}",
             st.triangles_in, st.culled, st.clipped, st.rejected, st.drawn
         )?;
-        write!(
+        writeln!(
             f,
             "samples: tested {}, written {}, shaded {}; depth tests per frame sample {:.3}",
             st.samples_tested,
             st.samples_written,
             st.samples_shaded,
             self.overdraw()
+        )?;
+        write!(
+            f,
+            "floor (clear + one depth-tested write of each of the frame's {} samples, one thread, timed between frames): min {:.2} ms; fastest frame / fastest floor {:.2}",
+            u64::from(w) * u64::from(h) * u64::from(s * s),
+            self.floor_min(),
+            self.floor_ratio()
         )
     }
 }
@@ -620,16 +653,40 @@ pub fn bench(loaded: &Loaded, frames: u32, threads: usize) -> BenchReport {
         renderer.render_into(&loaded.scene, &world, &options, &mut frame);
         std::hint::black_box(&frame);
     }
+    let s = &loaded.scene;
+    // The floor of the frame's samples, warmed up like the frames.
+    let n = usize::try_from(
+        u64::from(s.width) * u64::from(s.height) * u64::from(s.samples * s.samples),
+    )
+    .unwrap_or(0);
+    let mut floor = crate::frame::Floor::new(n);
+    let floor_pass = |floor: &mut crate::frame::Floor| {
+        let start = Instant::now();
+        floor.pass(std::hint::black_box(0.5), std::hint::black_box(0x00c8_6432));
+        std::hint::black_box(floor.buffers());
+        start.elapsed().as_secs_f64() * 1e3
+    };
+    for _ in 0..2 {
+        floor_pass(&mut floor);
+    }
     let mut times_ms = Vec::with_capacity(frames as usize);
+    let mut floor_ms = Vec::with_capacity(frames as usize);
     let mut stats = crate::render::Stats::default();
     for _ in 0..frames {
         let start = Instant::now();
         stats = renderer.render_into(&loaded.scene, &world, &options, &mut frame);
         times_ms.push(start.elapsed().as_secs_f64() * 1e3);
         std::hint::black_box(&frame);
+        // Right after the frame, so that both see the same moment of a
+        // noisy machine; the second of two passes, so that the floor's
+        // buffers are as warm as in criterion's back-to-back passes (a
+        // first pass after a frame starts with them evicted, and ratios to
+        // it would flatter the frame).
+        floor_pass(&mut floor);
+        floor_ms.push(floor_pass(&mut floor));
     }
     times_ms.sort_by(f64::total_cmp);
-    let s = &loaded.scene;
+    floor_ms.sort_by(f64::total_cmp);
     BenchReport {
         name: s.source.display().to_string(),
         setting: (s.width, s.height, s.samples, s.shading),
@@ -637,6 +694,7 @@ pub fn bench(loaded: &Loaded, frames: u32, threads: usize) -> BenchReport {
         // back to the global one; the report says so by its count).
         threads: renderer.threads(),
         times_ms,
+        floor_ms,
         stats,
     }
 }
@@ -661,4 +719,46 @@ fn render_reference_to(loaded: &Loaded, output: &Path, threads: usize) -> Result
         if used == 1 { "" } else { "s" }
     );
     write_and_say(&frame, output, loaded, &what, start.elapsed())
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+
+    #[test]
+    fn bench_reports_the_floor_of_the_frames_samples() {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("models/cube.obj");
+        let mut loaded = Loaded::from_path(&path).unwrap();
+        loaded.scene.width = 64;
+        loaded.scene.height = 48;
+        loaded.scene.samples = 2;
+        let r = bench(&loaded, 3, 1);
+        assert_eq!(r.times_ms.len(), 3);
+        assert_eq!(r.floor_ms.len(), 3, "one floor pass timed a frame");
+        assert!(r.floor_ms.windows(2).all(|w| w[0] <= w[1]), "sorted");
+        assert_eq!(r.floor_min(), r.floor_ms[0]);
+        assert_eq!(r.floor_ratio(), r.times_ms[0] / r.floor_ms[0]);
+        let text = r.to_string();
+        assert!(
+            text.contains("each of the frame's 12288 samples"),
+            "64 x 48 pixels of 2 x 2 samples: {text}"
+        );
+        let json = r.json();
+        assert!(
+            json.contains(&format!("\"floor_min_ms\":{:.4}", r.floor_min()))
+                || json.contains("\"floor_min_ms\":null"),
+            "{json}"
+        );
+        assert!(json.contains("\"floor_ratio\":"), "{json}");
+        assert!(json.ends_with('}'), "{json}");
+    }
+
+    #[test]
+    fn json_numbers_are_null_where_json_has_none() {
+        assert_eq!(json_number(1.5, 3), "1.500");
+        assert_eq!(json_number(f64::NAN, 3), "null");
+        assert_eq!(json_number(f64::INFINITY, 4), "null");
+        assert_eq!(json_number(-f64::INFINITY, 4), "null");
+    }
 }

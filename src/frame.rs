@@ -1,5 +1,6 @@
 //! The frame: 8-bit linear RGB, row 0 on top (SCENE.md "Camera and pixels"
-//! and "Lighting": `floor(255 * I + 0.5)`, no gamma).
+//! and "Lighting": `floor(255 * I + 0.5)`, no gamma); and the memory floor
+//! every frame time is compared with ([`Floor`]).
 
 /// A rendered image.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -44,5 +45,75 @@ impl Frame {
                 .chunks_exact(3)
                 .map(|p| (u32::from(p[0]) << 16) | (u32::from(p[1]) << 8) | u32::from(p[2])),
         );
+    }
+}
+
+/// The memory floor of a frame of `n` samples: clearing a 32-bit colour
+/// and a depth buffer, then one depth-tested write of every sample, as
+/// fast as plain safe Rust makes it (branch-free selects that the compiler
+/// vectorises). No renderer can make a frame of that many samples with
+/// less work, so frame times are read as multiples of it (`cargo bench`'s
+/// `floor/clear+write`, `scanline bench`'s "floor").
+#[derive(Debug, Clone, Default)]
+pub struct Floor {
+    color: Vec<u32>,
+    depth: Vec<f32>,
+}
+
+impl Floor {
+    /// Buffers for `n` samples.
+    pub fn new(n: usize) -> Floor {
+        Floor {
+            color: vec![0; n],
+            depth: vec![0.0; n],
+        }
+    }
+
+    /// One pass: clear both buffers, then test `z` (alternating with
+    /// `z + 1e-7`, so that the test cannot be hoisted out of the loop)
+    /// against each sample's depth and write `rgb` where it passes (every
+    /// sample, for `z > 0`). Callers pass values the compiler cannot see
+    /// (`std::hint::black_box`).
+    pub fn pass(&mut self, z: f32, rgb: u32) {
+        let zs = [z, z + 1e-7];
+        self.color.fill(0);
+        self.depth.fill(0.0);
+        for (c2, d2) in self
+            .color
+            .chunks_exact_mut(2)
+            .zip(self.depth.chunks_exact_mut(2))
+        {
+            for j in 0..2 {
+                let pass = zs[j] > d2[j];
+                d2[j] = if pass { zs[j] } else { d2[j] };
+                c2[j] = if pass { rgb } else { c2[j] };
+            }
+        }
+    }
+
+    /// The buffers after the last pass (colour, depth).
+    pub fn buffers(&self) -> (&[u32], &[f32]) {
+        (&self.color, &self.depth)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_floor_pass_writes_every_sample_once_cleared() {
+        let mut f = Floor::new(10);
+        f.pass(0.5, 7);
+        let (c, d) = f.buffers();
+        assert!(c[..10].iter().all(|&c| c == 7), "{c:?}");
+        assert_eq!(d[0], 0.5);
+        assert_eq!(d[1], 0.5 + 1e-7);
+        // A second pass clears first: a nearer depth left by the first
+        // pass does not stop it.
+        f.pass(0.25, 9);
+        let (c, d) = f.buffers();
+        assert!(c[..10].iter().all(|&c| c == 9));
+        assert_eq!(d[0], 0.25);
     }
 }
