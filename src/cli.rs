@@ -520,6 +520,12 @@ fn json_number(x: f64, decimals: usize) -> String {
     }
 }
 
+/// The most samples `scanline bench` times its floor on (a 3840 x 2160
+/// frame's, 66 MB of buffers); a larger frame's floor is that time scaled
+/// by the count (the floor is linear in samples), so that a frame the
+/// renderer makes band by band never needs whole-frame buffers for it.
+pub const FLOOR_MAX_SAMPLES: u64 = 3840 * 2160;
+
 /// Frame times and counters of `scanline bench`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BenchReport {
@@ -533,8 +539,12 @@ pub struct BenchReport {
     pub times_ms: Vec<f64>,
     /// Times of the memory floor ([`crate::frame::Floor`]) of the frame's
     /// samples on one thread, one a frame, each the second of two passes
-    /// made right after its frame; milliseconds, sorted.
+    /// made right after its frame; milliseconds, sorted. Measured on
+    /// `floor_measured` samples and scaled to the frame's count.
     pub floor_ms: Vec<f64>,
+    /// The samples a floor pass was timed on: the frame's, up to
+    /// [`FLOOR_MAX_SAMPLES`].
+    pub floor_measured: u64,
     /// Counters of the last frame.
     pub stats: crate::render::Stats,
 }
@@ -633,10 +643,15 @@ impl std::fmt::Display for BenchReport {
             st.samples_shaded,
             self.overdraw()
         )?;
+        let samples = u64::from(w) * u64::from(h) * u64::from(s * s);
+        let scaled = if self.floor_measured < samples {
+            format!(", timed on {} and scaled", self.floor_measured)
+        } else {
+            String::new()
+        };
         write!(
             f,
-            "floor (clear + one depth-tested write of each of the frame's {} samples, one thread, timed between frames): min {:.2} ms; fastest frame / fastest floor {:.2}",
-            u64::from(w) * u64::from(h) * u64::from(s * s),
+            "floor (clear + one depth-tested write of each of the frame's {samples} samples{scaled}, one thread, timed between frames): min {:.2} ms; fastest frame / fastest floor {:.2}",
             self.floor_min(),
             self.floor_ratio()
         )
@@ -654,17 +669,18 @@ pub fn bench(loaded: &Loaded, frames: u32, threads: usize) -> BenchReport {
         std::hint::black_box(&frame);
     }
     let s = &loaded.scene;
-    // The floor of the frame's samples, warmed up like the frames.
-    let n = usize::try_from(
-        u64::from(s.width) * u64::from(s.height) * u64::from(s.samples * s.samples),
-    )
-    .unwrap_or(0);
-    let mut floor = crate::frame::Floor::new(n);
+    // The floor of the frame's samples (up to FLOOR_MAX_SAMPLES, scaled),
+    // warmed up like the frames.
+    let samples = u64::from(s.width) * u64::from(s.height) * u64::from(s.samples * s.samples);
+    let measured = samples.min(FLOOR_MAX_SAMPLES);
+    #[allow(clippy::cast_precision_loss)]
+    let scale = samples as f64 / measured.max(1) as f64;
+    let mut floor = crate::frame::Floor::new(usize::try_from(measured).unwrap_or(0));
     let floor_pass = |floor: &mut crate::frame::Floor| {
         let start = Instant::now();
         floor.pass(std::hint::black_box(0.5), std::hint::black_box(0x00c8_6432));
         std::hint::black_box(floor.buffers());
-        start.elapsed().as_secs_f64() * 1e3
+        start.elapsed().as_secs_f64() * 1e3 * scale
     };
     for _ in 0..2 {
         floor_pass(&mut floor);
@@ -695,6 +711,7 @@ pub fn bench(loaded: &Loaded, frames: u32, threads: usize) -> BenchReport {
         threads: renderer.threads(),
         times_ms,
         floor_ms,
+        floor_measured: measured,
         stats,
     }
 }
@@ -741,8 +758,20 @@ mod tests {
         assert_eq!(r.floor_ratio(), r.times_ms[0] / r.floor_ms[0]);
         let text = r.to_string();
         assert!(
-            text.contains("each of the frame's 12288 samples"),
-            "64 x 48 pixels of 2 x 2 samples: {text}"
+            text.contains("each of the frame's 12288 samples, one thread"),
+            "64 x 48 pixels of 2 x 2 samples, timed on all of them: {text}"
+        );
+        assert_eq!(r.floor_measured, 12288);
+        // A frame beyond the cap is timed on the cap's samples and scaled.
+        let big = BenchReport {
+            setting: (8000, 8000, 1, Shading::Flat),
+            floor_measured: FLOOR_MAX_SAMPLES,
+            ..r.clone()
+        };
+        assert!(
+            big.to_string()
+                .contains("64000000 samples, timed on 8294400 and scaled"),
+            "{big}"
         );
         let json = r.json();
         assert!(

@@ -51,9 +51,12 @@ impl Frame {
 /// The memory floor of a frame of `n` samples: clearing a 32-bit colour
 /// and a depth buffer, then one depth-tested write of every sample, as
 /// fast as plain safe Rust makes it (branch-free selects that the compiler
-/// vectorises). No renderer can make a frame of that many samples with
-/// less work, so frame times are read as multiples of it (`cargo bench`'s
-/// `floor/clear+write`, `scanline bench`'s "floor").
+/// vectorises): issue 5's floor, the work of a frame that clears and
+/// draws every sample once, which frame times are read as multiples of
+/// (`cargo bench`'s `floor/clear+write`, `scanline bench`'s "floor"). A
+/// frame can come in under it where it skips samples (the renderer clears
+/// only what the models' bounding boxes can reach) or runs on more
+/// threads (the floor is one).
 #[derive(Debug, Clone, Default)]
 pub struct Floor {
     color: Vec<u32>,
@@ -89,6 +92,14 @@ impl Floor {
                 c2[j] = if pass { rgb } else { c2[j] };
             }
         }
+        // An odd count's last sample.
+        let odd = self.color.len() % 2 == 1;
+        if let (Some(c), Some(d)) = (self.color.last_mut(), self.depth.last_mut()) {
+            if odd && zs[0] > *d {
+                *d = zs[0];
+                *c = rgb;
+            }
+        }
     }
 
     /// The buffers after the last pass (colour, depth).
@@ -103,17 +114,19 @@ mod tests {
 
     #[test]
     fn a_floor_pass_writes_every_sample_once_cleared() {
-        let mut f = Floor::new(10);
+        let mut f = Floor::new(11);
         f.pass(0.5, 7);
         let (c, d) = f.buffers();
-        assert!(c[..10].iter().all(|&c| c == 7), "{c:?}");
+        assert_eq!(c.len(), 11);
+        assert!(c.iter().all(|&c| c == 7), "an odd count too: {c:?}");
+        assert_eq!(d[10], 0.5);
         assert_eq!(d[0], 0.5);
         assert_eq!(d[1], 0.5 + 1e-7);
         // A second pass clears first: a nearer depth left by the first
         // pass does not stop it.
         f.pass(0.25, 9);
         let (c, d) = f.buffers();
-        assert!(c[..10].iter().all(|&c| c == 9));
+        assert!(c.iter().all(|&c| c == 9));
         assert_eq!(d[0], 0.25);
     }
 }
