@@ -46,14 +46,12 @@ fn bunny_scene(dir: &Path, width: u32, height: u32, shading: Shading) -> (String
 }
 
 /// The memory floor ([`Floor`]): clear a colour + depth pair, then one
-/// depth-tested write of every pixel, written to be as fast as plain safe
-/// Rust makes it
-/// (32-bit colours, as minifb's buffer holds them; branch-free selects that
-/// the compiler vectorises). `clear+write` is the floor every ratio is taken
-/// against. `clear+write-rgb8` is the same work on 3-byte colours (the
-/// frame's format) with a branch per pixel: the floor of sessions 1 to 5,
-/// kept for comparison. It is about twice as slow, so ratios to it
-/// flattered the renderer (the 4K fill came out faster than "its floor").
+/// depth-tested write of every pixel, in plain safe Rust, with 32-bit
+/// colours as minifb's buffer holds them. `clear+write` is the floor every
+/// ratio is taken against. `clear+write-rgb8` is the same work on 3-byte
+/// colours (the frame's format): the floor of sessions 1 to 5, kept for
+/// comparison. It is about twice as slow, so ratios to it flattered the
+/// renderer (the 4K fill came out faster than "its floor").
 fn floor(c: &mut Criterion) {
     let mut g = c.benchmark_group("floor");
     for (w, h) in [(1920usize, 1080usize), (3840, 2160)] {

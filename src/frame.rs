@@ -49,9 +49,10 @@ impl Frame {
 }
 
 /// The memory floor of a frame of `n` samples: clearing a 32-bit colour
-/// and a depth buffer, then one depth-tested write of every sample, as
-/// fast as plain safe Rust makes it (branch-free selects that the compiler
-/// vectorises): issue 5's floor, the work of a frame that clears and
+/// and a depth buffer, then one depth-tested write of every sample, in
+/// plain safe Rust (selects in the source; on the x86-64 baseline the
+/// compiler makes them a scalar loop with a branch a sample, which the
+/// always-taken test predicts): issue 5's floor, the work of a frame that clears and
 /// draws every sample once, which frame times are read as multiples of
 /// (`cargo bench`'s `floor/clear+write`, `scanline bench`'s "floor"). A
 /// frame can come in under it where it skips samples (the renderer clears
