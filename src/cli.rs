@@ -526,6 +526,12 @@ fn json_number(x: f64, decimals: usize) -> String {
 /// renderer makes band by band never needs whole-frame buffers for it.
 pub const FLOOR_MAX_SAMPLES: u64 = 3840 * 2160;
 
+/// The samples of a `width x height` frame of `samples x samples` samples
+/// a pixel.
+fn sample_count(width: u32, height: u32, samples: u32) -> u64 {
+    u64::from(width) * u64::from(height) * u64::from(samples) * u64::from(samples)
+}
+
 /// Frame times and counters of `scanline bench`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BenchReport {
@@ -540,11 +546,9 @@ pub struct BenchReport {
     /// Times of the memory floor ([`crate::frame::Floor`]) of the frame's
     /// samples on one thread, one a frame, each the second of two passes
     /// made right after its frame; milliseconds, sorted. Measured on
-    /// `floor_measured` samples and scaled to the frame's count.
+    /// [`BenchReport::floor_measured`] samples and scaled to the frame's
+    /// count.
     pub floor_ms: Vec<f64>,
-    /// The samples a floor pass was timed on: the frame's, up to
-    /// [`FLOOR_MAX_SAMPLES`].
-    pub floor_measured: u64,
     /// Counters of the last frame.
     pub stats: crate::render::Stats,
 }
@@ -559,6 +563,18 @@ impl BenchReport {
         )]
         let i = ((n.saturating_sub(1)) as f64 * q).round() as usize;
         self.times_ms.get(i).copied().unwrap_or(f64::NAN)
+    }
+
+    /// The frame's samples.
+    pub fn frame_samples(&self) -> u64 {
+        let (w, h, s, _) = self.setting;
+        sample_count(w, h, s)
+    }
+
+    /// The samples a floor pass is timed on: the frame's, up to
+    /// [`FLOOR_MAX_SAMPLES`].
+    pub fn floor_measured(&self) -> u64 {
+        self.frame_samples().min(FLOOR_MAX_SAMPLES)
     }
 
     /// The fastest floor pass.
@@ -602,9 +618,8 @@ impl BenchReport {
 
     /// Overdraw: depth tests per sample of the frame.
     pub fn overdraw(&self) -> f64 {
-        let (w, h, s, _) = self.setting;
         #[allow(clippy::cast_precision_loss)]
-        let samples = (u64::from(w) * u64::from(h) * u64::from(s * s)) as f64;
+        let samples = self.frame_samples() as f64;
         #[allow(clippy::cast_precision_loss)]
         let tested = self.stats.samples_tested as f64;
         tested / samples
@@ -643,9 +658,9 @@ impl std::fmt::Display for BenchReport {
             st.samples_shaded,
             self.overdraw()
         )?;
-        let samples = u64::from(w) * u64::from(h) * u64::from(s * s);
-        let scaled = if self.floor_measured < samples {
-            format!(", timed on {} and scaled", self.floor_measured)
+        let samples = self.frame_samples();
+        let scaled = if self.floor_measured() < samples {
+            format!(", timed on {} and scaled", self.floor_measured())
         } else {
             String::new()
         };
@@ -671,7 +686,7 @@ pub fn bench(loaded: &Loaded, frames: u32, threads: usize) -> BenchReport {
     let s = &loaded.scene;
     // The floor of the frame's samples (up to FLOOR_MAX_SAMPLES, scaled),
     // warmed up like the frames.
-    let samples = u64::from(s.width) * u64::from(s.height) * u64::from(s.samples * s.samples);
+    let samples = sample_count(s.width, s.height, s.samples);
     let measured = samples.min(FLOOR_MAX_SAMPLES);
     #[allow(clippy::cast_precision_loss)]
     let scale = samples as f64 / measured.max(1) as f64;
@@ -711,7 +726,6 @@ pub fn bench(loaded: &Loaded, frames: u32, threads: usize) -> BenchReport {
         threads: renderer.threads(),
         times_ms,
         floor_ms,
-        floor_measured: measured,
         stats,
     }
 }
@@ -761,13 +775,13 @@ mod tests {
             text.contains("each of the frame's 12288 samples, one thread"),
             "64 x 48 pixels of 2 x 2 samples, timed on all of them: {text}"
         );
-        assert_eq!(r.floor_measured, 12288);
+        assert_eq!(r.floor_measured(), 12288);
         // A frame beyond the cap is timed on the cap's samples and scaled.
         let big = BenchReport {
             setting: (8000, 8000, 1, Shading::Flat),
-            floor_measured: FLOOR_MAX_SAMPLES,
             ..r.clone()
         };
+        assert_eq!(big.floor_measured(), FLOOR_MAX_SAMPLES);
         assert!(
             big.to_string()
                 .contains("64000000 samples, timed on 8294400 and scaled"),

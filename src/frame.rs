@@ -52,12 +52,12 @@ impl Frame {
 /// and a depth buffer, then one depth-tested write of every sample, in
 /// plain safe Rust (selects in the source; on the x86-64 baseline the
 /// compiler makes them a scalar loop with a branch a sample, which the
-/// always-taken test predicts): issue 5's floor, the work of a frame that clears and
-/// draws every sample once, which frame times are read as multiples of
-/// (`cargo bench`'s `floor/clear+write`, `scanline bench`'s "floor"). A
-/// frame can come in under it where it skips samples (the renderer clears
-/// only what the models' bounding boxes can reach) or runs on more
-/// threads (the floor is one).
+/// always-taken test predicts). It is issue 5's floor, the work of a frame
+/// that clears and draws every sample once, and frame times are read as
+/// multiples of it (`cargo bench`'s `floor/clear+write`, `scanline
+/// bench`'s "floor"). A frame can come in under it where it skips samples
+/// (the renderer clears only what the models' bounding boxes can reach) or
+/// runs on more threads (the floor is one).
 #[derive(Debug, Clone, Default)]
 pub struct Floor {
     color: Vec<u32>,
