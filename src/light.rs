@@ -320,19 +320,34 @@ fn unit_and_length_x4(x: f64x4, y: f64x4, z: f64x4) -> ([f32x4; 3], f64x4) {
 }
 
 /// Up to four points to light together, by component and lane: `P - eye`
-/// (as interpolated, in f32), the unit normal (after the two-sided
-/// negation) and the material.
+/// (as interpolated in f32 per pixel, or a face's centroid in f64), the unit
+/// normal (after the two-sided negation) and the material.
 #[derive(Clone, Copy)]
 pub struct Points4<'a> {
     /// `p[axis][lane]`.
-    pub p: [[f32; 4]; 3],
+    pub p: [[f64; 4]; 3],
     /// `n[axis][lane]`.
     pub n: [[f32; 4]; 3],
     /// The materials.
     pub m: [&'a Material; 4],
 }
 
-/// [`phong_from_eye`] at `p.as_dvec3()` of each of up to four points (lane
+impl Points4<'_> {
+    /// Copies lane 0 into lanes `live..4`, as [`phong_from_eye_x4`] wants
+    /// of the lanes it does not light.
+    #[inline(always)]
+    pub fn repeat_first_past(&mut self, live: usize) {
+        for k in live..4 {
+            for a in 0..3 {
+                self.p[a][k] = self.p[a][0];
+                self.n[a][k] = self.n[a][0];
+            }
+            self.m[k] = self.m[0];
+        }
+    }
+}
+
+/// [`phong_from_eye`] at `p` of each of up to four points (lane
 /// `k`, `k < live`; the other lanes must hold a copy of a live lane's
 /// values, and call nothing): every lane does the scalar path's operations
 /// in its order and precision, and `powf` is the same call for each lane
@@ -346,8 +361,11 @@ pub fn phong_from_eye_x4(
     lights: &[EyeLight],
     terms: Terms,
 ) -> [f32x4; 3] {
-    let f64s = |a: [f32; 4]| f64x4::new(a.map(f64::from));
-    let (px, py, pz) = (f64s(points.p[0]), f64s(points.p[1]), f64s(points.p[2]));
+    let (px, py, pz) = (
+        f64x4::new(points.p[0]),
+        f64x4::new(points.p[1]),
+        f64x4::new(points.p[2]),
+    );
     let n = points.n.map(f32x4::new);
     let m = &points.m;
     let one_material = m.iter().all(|x| std::ptr::eq(*x, m[0]));
@@ -825,36 +843,33 @@ mod tests {
             };
             let live = 1 + case % 4;
             for k in 0..4 {
-                let scale = [1e-3, 0.5, 3.0, 1e4][(case / 4 + k) % 4];
-                let mut p = Vec3::new(rnd() - 0.5, rnd() - 0.5, rnd() - 0.5) * scale;
+                let scale: f64 = [1e-3, 0.5, 3.0, 1e4][(case / 4 + k) % 4];
+                // In f64, as a face's centroid less the eye is: most of
+                // these are not f32 values.
+                let mut p = Vec3::new(rnd() - 0.5, rnd() - 0.5, rnd() - 0.5).as_dvec3() * scale
+                    + DVec3::new(1.0, -2.0, 3.0) * (1e-9 * f64::from(rnd()));
                 if case % 13 == 5 {
-                    p = Vec3::ZERO;
+                    p = DVec3::ZERO;
                 }
                 if case % 17 == 2 {
                     // At the point light at the origin, seen from the eye.
-                    p = (-eye).as_vec3();
+                    p = -eye;
                 }
                 let mut n = Vec3::new(rnd() - 0.5, rnd() - 0.5, rnd() - 0.5).normalize_or_zero();
                 if case % 11 == 4 {
                     n = Vec3::ZERO;
                 }
                 let m = &materials[(case + k * (case % 3)) % materials.len()];
-                let lane = if k < live { k } else { 0 };
                 if k < live {
                     (q.p[0][k], q.p[1][k], q.p[2][k]) = (p.x, p.y, p.z);
                     (q.n[0][k], q.n[1][k], q.n[2][k]) = (n.x, n.y, n.z);
                     q.m[k] = m;
-                } else {
-                    for a in 0..3 {
-                        q.p[a][k] = q.p[a][lane];
-                        q.n[a][k] = q.n[a][lane];
-                    }
-                    q.m[k] = q.m[lane];
                 }
             }
+            q.repeat_first_past(live);
             let got = phong_from_eye_x4(&q, live, ambient, &lights, terms).map(f32x4::to_array);
             for k in 0..live {
-                let p = Vec3::new(q.p[0][k], q.p[1][k], q.p[2][k]).as_dvec3();
+                let p = DVec3::new(q.p[0][k], q.p[1][k], q.p[2][k]);
                 let n = Vec3::new(q.n[0][k], q.n[1][k], q.n[2][k]);
                 let want = phong_from_eye(p, n, q.m[k], ambient, &lights, terms);
                 let got = Vec3::new(got[0][k], got[1][k], got[2][k]);

@@ -1420,7 +1420,7 @@ struct ChunkJob<'a> {
     prefetch: bool,
 }
 
-impl ChunkJob<'_> {
+impl<'a> ChunkJob<'a> {
     /// Sets up triangles `range` (over all models): reject, set up
     /// directly, or clip; into `out`, cleared first.
     fn run(&self, range: std::ops::Range<usize>, out: &mut Chunk) {
@@ -1461,7 +1461,7 @@ impl ChunkJob<'_> {
     fn run_model(
         &self,
         model_index: u32,
-        model: &WorldModel,
+        model: &'a WorldModel,
         mf: &ModelFrame,
         range: std::ops::Range<usize>,
         out: &mut Chunk,
@@ -1478,6 +1478,7 @@ impl ChunkJob<'_> {
         let mut polygon = std::mem::take(&mut out.polygon);
         // Counted here, added to the chunk's once.
         let mut st = SetupCounts::default();
+        let mut colours = FaceColours::new();
         let first = range.start;
         let tris = &model.triangles[range.clone()];
         let tri_verts = &model.triangle_vertices[range];
@@ -1523,10 +1524,17 @@ impl ChunkJob<'_> {
                 // not culled, and (gouraud, with `one_side`) for the side
                 // it shows only.
                 let one_side = self.one_side;
-                let drawn =
-                    self.push_triangle(out, &mut st, sv, mf.cull_back, &face, |back, sv| {
+                let drawn = self.push_triangle(
+                    out,
+                    &mut st,
+                    sv,
+                    mf.cull_back,
+                    &face,
+                    &mut colours,
+                    |back, sv| {
                         triangle_attrs(ctx, model, tri, *vi, sv, one_side.then_some(back), lit)
-                    });
+                    },
+                );
                 if !drawn {
                     st.rejected += 1;
                 }
@@ -1571,6 +1579,7 @@ impl ChunkJob<'_> {
                     tri3.map(|t| t.0),
                     mf.cull_back,
                     &face,
+                    &mut colours,
                     |_, _| tri3.map(|t| t.1),
                 );
             }
@@ -1578,6 +1587,7 @@ impl ChunkJob<'_> {
                 st.rejected += 1;
             }
         }
+        colours.flush(self.ctx, &mut out.setups);
         out.polygon = polygon;
         out.stats.culled += st.culled;
         out.stats.clipped += st.clipped;
@@ -1629,29 +1639,19 @@ impl ChunkJob<'_> {
         st: &mut SetupCounts,
         sv: [ScreenVertex; 3],
         cull_back: bool,
-        face: &Face<'_>,
+        face: &Face<'a>,
+        colours: &mut FaceColours<'a>,
         attrs_over_w: impl FnOnce(bool, &[ScreenVertex; 3]) -> [[f64; ATTRS]; 3],
     ) -> bool {
         let draw = face.draw;
-        let Some(mut s) = setup(&sv, self.grid, draw.slot) else {
+        let Some(s) = setup(&sv, self.grid, draw.slot) else {
             return false;
         };
         if cull_back && s.back() {
             st.culled += 1;
             return true;
         }
-        if self.eager_front && !s.back() && draw.slot < COLOUR_TAG {
-            let m = face.model;
-            let f = &m.faces[face.index as usize];
-            let ctx = self.ctx;
-            let c = clamp01(ctx.phong_from_eye(
-                f.centroid64 - ctx.eye,
-                f.unit_normal,
-                &m.materials[f.material as usize],
-            ));
-            s.set_tag(COLOUR_TAG | pack([to_u8(c.x), to_u8(c.y), to_u8(c.z)]));
-            st.faces_shaded += 1;
-        }
+        let eager = self.eager_front && !s.back() && draw.slot < COLOUR_TAG;
         let local = u32::try_from(out.setups.len()).unwrap_or(u32::MAX);
         if self.n_attrs > 0 {
             self.push_planes(out, &sv, &attrs_over_w(s.back(), &sv), s.back());
@@ -1668,7 +1668,93 @@ impl ChunkJob<'_> {
         }
         out.setups.push(s);
         st.drawn += 1;
+        if eager {
+            // Coloured four at a time; its tag is set before the band pass.
+            let m = face.model;
+            let f = &m.faces[face.index as usize];
+            colours.push(
+                local as usize,
+                f.centroid64 - self.ctx.eye,
+                f.unit_normal,
+                &m.materials[f.material as usize],
+                self.ctx,
+                &mut out.setups,
+            );
+            st.faces_shaded += 1;
+        }
         true
+    }
+}
+
+/// Front faces waiting for their flat colour (the direct flat path), lit
+/// four at a time by [`phong_from_eye_x4`], which has the scalar path's
+/// bits in each lane; each colour goes into its setup's tag.
+struct FaceColours<'a> {
+    points: Points4<'a>,
+    setup: [usize; 4],
+    live: usize,
+}
+
+impl<'a> FaceColours<'a> {
+    fn new() -> Self {
+        const NOTHING: Material = Material::MODEL_DEFAULT;
+        FaceColours {
+            points: Points4 {
+                p: [[0.0; 4]; 3],
+                n: [[0.0; 4]; 3],
+                m: [&NOTHING; 4],
+            },
+            setup: [0; 4],
+            live: 0,
+        }
+    }
+
+    /// Queues the face of `setups[setup]`, at `p = centroid - eye` with
+    /// unit normal `n`, lighting the four queued when full.
+    #[inline(always)]
+    fn push(
+        &mut self,
+        setup: usize,
+        p: DVec3,
+        n: Vec3,
+        m: &'a Material,
+        ctx: &ShadeContext<'_>,
+        setups: &mut [Setup],
+    ) {
+        let k = self.live;
+        let q = &mut self.points;
+        (q.p[0][k], q.p[1][k], q.p[2][k]) = (p.x, p.y, p.z);
+        (q.n[0][k], q.n[1][k], q.n[2][k]) = (n.x, n.y, n.z);
+        q.m[k] = m;
+        self.setup[k] = setup;
+        self.live = k + 1;
+        if self.live == 4 {
+            self.flush(ctx, setups);
+        }
+    }
+
+    /// Lights the queued faces and tags their setups with the colours.
+    #[inline(never)]
+    fn flush(&mut self, ctx: &ShadeContext<'_>, setups: &mut [Setup]) {
+        let live = self.live;
+        if live == 0 {
+            return;
+        }
+        self.points.repeat_first_past(live);
+        let [r, g, b] = phong_from_eye_x4(
+            &self.points,
+            live,
+            ctx.scene.ambient,
+            &ctx.lights,
+            ctx.terms,
+        )
+        .map(clamped_u8_x4);
+        for (k, &i) in self.setup.iter().enumerate().take(live) {
+            if let Some(s) = setups.get_mut(i) {
+                s.set_tag(COLOUR_TAG | pack([r[k], g[k], b[k]]));
+            }
+        }
+        self.live = 0;
     }
 }
 
@@ -2207,6 +2293,7 @@ impl<'a> Lanes<'a> {
     fn push(&mut self, p: Vec3, n: Vec3, m: &'a Material, at: usize, out: &mut [u8]) {
         let k = self.live & 3;
         let q = &mut self.points;
+        let p = p.as_dvec3();
         (q.p[0][k], q.p[1][k], q.p[2][k]) = (p.x, p.y, p.z);
         (q.n[0][k], q.n[1][k], q.n[2][k]) = (n.x, n.y, n.z);
         q.m[k] = m;
@@ -2225,13 +2312,7 @@ impl<'a> Lanes<'a> {
             return;
         }
         let q = &mut self.points;
-        for k in live..4 {
-            for a in 0..3 {
-                q.p[a][k] = q.p[a][0];
-                q.n[a][k] = q.n[a][0];
-            }
-            q.m[k] = q.m[0];
-        }
+        q.repeat_first_past(live);
         let ctx = self.ctx;
         let [r, g, b] = phong_from_eye_x4(q, live, ctx.scene.ambient, &ctx.lights, ctx.terms)
             .map(clamped_u8_x4);
