@@ -1501,6 +1501,7 @@ impl<'a> ChunkJob<'a> {
             let tv = vi.map(|i| verts[i as usize]);
             let face = Face {
                 model,
+                cull_back: mf.cull_back,
                 index: tri.face,
                 draw: Draw {
                     model: model_index,
@@ -1524,17 +1525,10 @@ impl<'a> ChunkJob<'a> {
                 // not culled, and (gouraud, with `one_side`) for the side
                 // it shows only.
                 let one_side = self.one_side;
-                let drawn = self.push_triangle(
-                    out,
-                    &mut st,
-                    sv,
-                    mf.cull_back,
-                    &face,
-                    &mut colours,
-                    |back, sv| {
+                let drawn =
+                    self.push_triangle(out, &mut st, sv, &face, &mut colours, |back, sv| {
                         triangle_attrs(ctx, model, tri, *vi, sv, one_side.then_some(back), lit)
-                    },
-                );
+                    });
                 if !drawn {
                     st.rejected += 1;
                 }
@@ -1577,7 +1571,6 @@ impl<'a> ChunkJob<'a> {
                     out,
                     &mut st,
                     tri3.map(|t| t.0),
-                    mf.cull_back,
                     &face,
                     &mut colours,
                     |_, _| tri3.map(|t| t.1),
@@ -1638,7 +1631,6 @@ impl<'a> ChunkJob<'a> {
         out: &mut Chunk,
         st: &mut SetupCounts,
         sv: [ScreenVertex; 3],
-        cull_back: bool,
         face: &Face<'a>,
         colours: &mut FaceColours<'a>,
         attrs_over_w: impl FnOnce(bool, &[ScreenVertex; 3]) -> [[f64; ATTRS]; 3],
@@ -1647,7 +1639,7 @@ impl<'a> ChunkJob<'a> {
         let Some(s) = setup(&sv, self.grid, draw.slot) else {
             return false;
         };
-        if cull_back && s.back() {
+        if face.cull_back && s.back() {
             st.culled += 1;
             return true;
         }
@@ -1771,6 +1763,8 @@ struct SetupCounts {
 /// The face a triangle comes from, as the setup loop passes it on.
 struct Face<'a> {
     model: &'a WorldModel,
+    /// Whether its model's back faces are culled this frame.
+    cull_back: bool,
     /// Index in the model's faces.
     index: u32,
     draw: Draw,
