@@ -333,6 +333,17 @@ pub struct Points4<'a> {
 }
 
 impl Points4<'_> {
+    /// Four lanes of zeros with the model's default material, to be
+    /// filled by [`Points4::set`].
+    pub fn empty() -> Points4<'static> {
+        const NOTHING: Material = Material::MODEL_DEFAULT;
+        Points4 {
+            p: [[0.0; 4]; 3],
+            n: [[0.0; 4]; 3],
+            m: [&NOTHING; 4],
+        }
+    }
+
     /// Copies lane 0 into lanes `live..4`, as [`phong_from_eye_x4`] wants
     /// of the lanes it does not light.
     #[inline(always)]
@@ -344,6 +355,16 @@ impl Points4<'_> {
             }
             self.m[k] = self.m[0];
         }
+    }
+}
+
+impl<'a> Points4<'a> {
+    /// Puts `P - eye`, the unit normal and the material in lane `k`.
+    #[inline(always)]
+    pub fn set(&mut self, k: usize, p: DVec3, n: Vec3, m: &'a Material) {
+        (self.p[0][k], self.p[1][k], self.p[2][k]) = (p.x, p.y, p.z);
+        (self.n[0][k], self.n[1][k], self.n[2][k]) = (n.x, n.y, n.z);
+        self.m[k] = m;
     }
 }
 
@@ -836,11 +857,7 @@ mod tests {
                 specular: case % 7 != 3,
             };
             let ambient = Vec3::new(0.2, 0.1, 0.3);
-            let mut q = Points4 {
-                p: [[0.0; 4]; 3],
-                n: [[0.0; 4]; 3],
-                m: [&materials[0]; 4],
-            };
+            let mut q = Points4::empty();
             let live = 1 + case % 4;
             for k in 0..4 {
                 let scale: f64 = [1e-3, 0.5, 3.0, 1e4][(case / 4 + k) % 4];
@@ -861,9 +878,7 @@ mod tests {
                 }
                 let m = &materials[(case + k * (case % 3)) % materials.len()];
                 if k < live {
-                    (q.p[0][k], q.p[1][k], q.p[2][k]) = (p.x, p.y, p.z);
-                    (q.n[0][k], q.n[1][k], q.n[2][k]) = (n.x, n.y, n.z);
-                    q.m[k] = m;
+                    q.set(k, p, n, m);
                 }
             }
             q.repeat_first_past(live);

@@ -1689,13 +1689,8 @@ struct FaceColours<'a> {
 
 impl<'a> FaceColours<'a> {
     fn new() -> Self {
-        const NOTHING: Material = Material::MODEL_DEFAULT;
         FaceColours {
-            points: Points4 {
-                p: [[0.0; 4]; 3],
-                n: [[0.0; 4]; 3],
-                m: [&NOTHING; 4],
-            },
+            points: Points4::empty(),
             setup: [0; 4],
             live: 0,
         }
@@ -1714,10 +1709,7 @@ impl<'a> FaceColours<'a> {
         setups: &mut [Setup],
     ) {
         let k = self.live;
-        let q = &mut self.points;
-        (q.p[0][k], q.p[1][k], q.p[2][k]) = (p.x, p.y, p.z);
-        (q.n[0][k], q.n[1][k], q.n[2][k]) = (n.x, n.y, n.z);
-        q.m[k] = m;
+        self.points.set(k, p, n, m);
         self.setup[k] = setup;
         self.live = k + 1;
         if self.live == 4 {
@@ -2268,14 +2260,9 @@ struct Lanes<'a> {
 
 impl<'a> Lanes<'a> {
     fn new(ctx: &'a ShadeContext<'a>) -> Self {
-        const NOTHING: Material = Material::MODEL_DEFAULT;
         Lanes {
             ctx,
-            points: Points4 {
-                p: [[0.0; 4]; 3],
-                n: [[0.0; 4]; 3],
-                m: [&NOTHING; 4],
-            },
+            points: Points4::empty(),
             at: [0; 4],
             live: 0,
         }
@@ -2286,11 +2273,7 @@ impl<'a> Lanes<'a> {
     #[inline(always)]
     fn push(&mut self, p: Vec3, n: Vec3, m: &'a Material, at: usize, out: &mut [u8]) {
         let k = self.live & 3;
-        let q = &mut self.points;
-        let p = p.as_dvec3();
-        (q.p[0][k], q.p[1][k], q.p[2][k]) = (p.x, p.y, p.z);
-        (q.n[0][k], q.n[1][k], q.n[2][k]) = (n.x, n.y, n.z);
-        q.m[k] = m;
+        self.points.set(k, p.as_dvec3(), n, m);
         self.at[k] = at;
         self.live = k + 1;
         if self.live == 4 {
