@@ -61,8 +61,9 @@ pub struct Options {
     /// (else both sides, as its vertices' colours are defined).
     pub one_side: bool,
     /// Flat, one sample, colours straight into the frame: a front-facing
-    /// triangle's colour is computed at setup, where its face is read in
-    /// order anyway (else when it first wins a sample, a random access).
+    /// triangle's colour is computed at setup, four faces at a time, where
+    /// its face is read in order anyway (else when it first wins a sample,
+    /// a random access).
     pub eager_front: bool,
     /// Exact spans' depth loops eight lanes at a time on CPUs with AVX2
     /// (else four).
