@@ -332,7 +332,7 @@ pub struct Points4<'a> {
     pub m: [&'a Material; 4],
 }
 
-impl Points4<'_> {
+impl<'a> Points4<'a> {
     /// Four lanes of zeros with the model's default material, to be
     /// filled by [`Points4::set`].
     pub fn empty() -> Points4<'static> {
@@ -356,9 +356,7 @@ impl Points4<'_> {
             self.m[k] = self.m[0];
         }
     }
-}
 
-impl<'a> Points4<'a> {
     /// Puts `P - eye`, the unit normal and the material in lane `k`.
     #[inline(always)]
     pub fn set(&mut self, k: usize, p: DVec3, n: Vec3, m: &'a Material) {

@@ -819,6 +819,17 @@ impl ShadeContext<'_> {
         phong_from_eye(p, n, m, self.scene.ambient, &self.lights, self.terms)
     }
 
+    /// The bytes (red, green, blue lanes) of lanes `..live` of `points`,
+    /// clamped and rounded, lit together by [`phong_from_eye_x4`] (lane 0
+    /// is first copied into the unlit lanes): the bits of
+    /// [`ShadeContext::phong_from_eye`], [`clamp01`] and [`to_u8`] per lane.
+    #[inline(always)]
+    fn phong_bytes_x4(&self, points: &mut Points4<'_>, live: usize) -> [[u8; 4]; 3] {
+        points.repeat_first_past(live);
+        phong_from_eye_x4(points, live, self.scene.ambient, &self.lights, self.terms)
+            .map(clamped_u8_x4)
+    }
+
     fn material(&self, d: Draw) -> &Material {
         &self.world.models[d.model as usize].materials[d.material as usize]
     }
@@ -1725,15 +1736,7 @@ impl<'a> FaceColours<'a> {
         if live == 0 {
             return;
         }
-        self.points.repeat_first_past(live);
-        let [r, g, b] = phong_from_eye_x4(
-            &self.points,
-            live,
-            ctx.scene.ambient,
-            &ctx.lights,
-            ctx.terms,
-        )
-        .map(clamped_u8_x4);
+        let [r, g, b] = ctx.phong_bytes_x4(&mut self.points, live);
         for (k, &i) in self.setup.iter().enumerate().take(live) {
             if let Some(s) = setups.get_mut(i) {
                 s.set_tag(COLOUR_TAG | pack([r[k], g[k], b[k]]));
@@ -2289,11 +2292,7 @@ impl<'a> Lanes<'a> {
         if live == 0 {
             return;
         }
-        let q = &mut self.points;
-        q.repeat_first_past(live);
-        let ctx = self.ctx;
-        let [r, g, b] = phong_from_eye_x4(q, live, ctx.scene.ambient, &ctx.lights, ctx.terms)
-            .map(clamped_u8_x4);
+        let [r, g, b] = self.ctx.phong_bytes_x4(&mut self.points, live);
         for (k, &at) in self.at.iter().enumerate().take(live) {
             if let Some(o) = out.get_mut(at..at + 3) {
                 o.copy_from_slice(&[r[k], g[k], b[k]]);
