@@ -443,12 +443,13 @@ fn render_to(
     write_and_say(&frame, output, loaded, "", start.elapsed())?;
     if show_stats {
         eprintln!(
-            "triangles in {}, culled {}, clipped {}, rejected {}, drawn {}; samples tested {}, written {}, shaded {}; flat faces shaded {}",
+            "triangles in {}, culled {}, clipped {}, rejected {}, drawn {} (hidden back faces skipped {}); samples tested {}, written {}, shaded {}; flat faces shaded {}",
             stats.triangles_in,
             stats.culled,
             stats.clipped,
             stats.rejected,
             stats.drawn,
+            stats.hidden,
             stats.samples_tested,
             stats.samples_written,
             stats.samples_shaded,
@@ -591,7 +592,7 @@ impl BenchReport {
     pub fn json(&self) -> String {
         let s = &self.stats;
         format!(
-            "{{\"scene\":{:?},\"width\":{},\"height\":{},\"samples\":{},\"shading\":\"{}\",\"threads\":{},\"frames\":{},\"min_ms\":{:.4},\"median_ms\":{:.4},\"max_ms\":{:.4},\"triangles_in\":{},\"culled\":{},\"clipped\":{},\"rejected\":{},\"drawn\":{},\"samples_tested\":{},\"samples_written\":{},\"samples_shaded\":{},\"overdraw\":{:.4},\"floor_min_ms\":{},\"floor_ratio\":{}}}",
+            "{{\"scene\":{:?},\"width\":{},\"height\":{},\"samples\":{},\"shading\":\"{}\",\"threads\":{},\"frames\":{},\"min_ms\":{:.4},\"median_ms\":{:.4},\"max_ms\":{:.4},\"triangles_in\":{},\"culled\":{},\"clipped\":{},\"rejected\":{},\"drawn\":{},\"hidden\":{},\"samples_tested\":{},\"samples_written\":{},\"samples_shaded\":{},\"overdraw\":{:.4},\"floor_min_ms\":{},\"floor_ratio\":{}}}",
             self.name,
             self.setting.0,
             self.setting.1,
@@ -607,6 +608,7 @@ impl BenchReport {
             s.clipped,
             s.rejected,
             s.drawn,
+            s.hidden,
             s.samples_tested,
             s.samples_written,
             s.samples_shaded,
@@ -647,8 +649,8 @@ impl std::fmt::Display for BenchReport {
         )?;
         writeln!(
             f,
-            "triangles: in {}, culled {}, clipped {}, rejected {}, drawn {}",
-            st.triangles_in, st.culled, st.clipped, st.rejected, st.drawn
+            "triangles: in {}, culled {}, clipped {}, rejected {}, drawn {} (hidden back faces skipped {})",
+            st.triangles_in, st.culled, st.clipped, st.rejected, st.drawn, st.hidden
         )?;
         writeln!(
             f,

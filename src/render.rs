@@ -85,6 +85,14 @@ pub struct Options {
     /// nothing else can be drawn, so the rest of the frame is the
     /// background. Else every sample.
     pub clear_touched: bool,
+    /// The direct flat path: back faces are drawn after every other
+    /// triangle of the band, and one that is behind the depths already
+    /// there wherever it could cover a sample is skipped
+    /// ([`Band::is_behind`]); the others are drawn sample by sample, and a
+    /// depth tie with a sample already drawn (which the draw order decides)
+    /// makes the frame be drawn again in order with this off. Else every
+    /// triangle in draw order.
+    pub hide_backs: bool,
 }
 
 impl Default for Options {
@@ -104,6 +112,7 @@ impl Default for Options {
             vertex_light_table: true,
             prefetch: true,
             clear_touched: true,
+            hide_backs: true,
         }
     }
 }
@@ -126,6 +135,7 @@ impl Options {
         vertex_light_table: false,
         prefetch: false,
         clear_touched: false,
+        hide_backs: false,
     };
 }
 
@@ -150,6 +160,10 @@ pub struct Stats {
     pub samples_shaded: u64,
     /// Flat face colours computed.
     pub faces_shaded: u64,
+    /// Back faces skipped in a band as behind what it held
+    /// ([`Options::hide_backs`]; a triangle over several bands counts in
+    /// each band that skips it).
+    pub hidden: u64,
 }
 
 /// A scene with its meshes loaded.
@@ -301,6 +315,9 @@ struct Chunk {
     /// One a setup, unless the frame does not read them (then empty).
     draws: Vec<Draw>,
     bins: Vec<Vec<u32>>,
+    /// With [`Options::hide_backs`], the back faces' bins (drawn after
+    /// every chunk's `bins`); else empty.
+    back_bins: Vec<Vec<u32>>,
     stats: Stats,
     /// A clipped polygon, kept for the next triangle that is clipped.
     polygon: Vec<ClipVertex>,
@@ -634,6 +651,7 @@ fn render_inner(
         n_bands,
         direct && options.eager_front,
         !direct,
+        direct && options.hide_backs,
         scratch,
         &mut stats,
     );
@@ -668,6 +686,7 @@ fn render_inner(
         direct,
         buffers: bands,
         progress,
+        tie: std::sync::atomic::AtomicBool::new(false),
         ids: want_surfaces.then(|| {
             std::sync::Mutex::new(vec![
                 NONE;
@@ -744,6 +763,15 @@ fn render_inner(
         }
     };
     scratch.lights = ctx.lights;
+    if pass.tie.load(Ordering::Relaxed) {
+        // A back face drawn out of order tied a depth: the draw order
+        // decides who wins, so the frame is drawn again in order.
+        let in_order = Options {
+            hide_backs: false,
+            ..*options
+        };
+        return render_inner(scene, world, &in_order, want_surfaces, scratch, frame);
+    }
     (stats, surfaces)
 }
 
@@ -1014,6 +1042,7 @@ fn build_setups(
     n_bands: usize,
     eager_front: bool,
     keep_draws: bool,
+    defer_backs: bool,
     scratch: &mut Scratch,
     stats: &mut Stats,
 ) {
@@ -1110,6 +1139,7 @@ fn build_setups(
         one_side: options.one_side,
         eager_front,
         keep_draws,
+        defer_backs,
         vertex_light: light_table.then_some(&vertex_light[..]),
         prefetch: options.prefetch,
     };
@@ -1425,6 +1455,8 @@ struct ChunkJob<'a> {
     /// Whether the band pass reads the setups' [`Draw`]s (the direct flat
     /// path does not: it finds a face from its setup's tag).
     keep_draws: bool,
+    /// Back faces go to the chunk's `back_bins` ([`Options::hide_backs`]).
+    defer_backs: bool,
     /// Gouraud: the frame's vertex light table (`Scratch::vertex_light`),
     /// if the corners read it.
     vertex_light: Option<&'a [[f32; ATTRS]]>,
@@ -1442,6 +1474,12 @@ impl<'a> ChunkJob<'a> {
         out.bins.resize_with(self.n_bands, Vec::new);
         out.bins.truncate(self.n_bands);
         for b in &mut out.bins {
+            b.clear();
+        }
+        let back_bands = if self.defer_backs { self.n_bands } else { 0 };
+        out.back_bins.resize_with(back_bands, Vec::new);
+        out.back_bins.truncate(back_bands);
+        for b in &mut out.back_bins {
             b.clear();
         }
         out.stats = Stats::default();
@@ -1667,7 +1705,12 @@ impl<'a> ChunkJob<'a> {
         let first = (s.rows.0.unsigned_abs() / self.band_sample_rows) as usize;
         let last =
             ((s.rows.1.unsigned_abs() / self.band_sample_rows) as usize).min(self.n_bands - 1);
-        for bin in &mut out.bins[first..=last] {
+        let bins = if self.defer_backs && s.back() {
+            &mut out.back_bins
+        } else {
+            &mut out.bins
+        };
+        for bin in &mut bins[first..=last] {
             bin.push(local);
         }
         out.setups.push(s);
@@ -1808,6 +1851,9 @@ struct Bands<'a> {
     ids: Option<std::sync::Mutex<Vec<u32>>>,
     /// Rows finished, counted as bands finish.
     progress: &'a Progress,
+    /// Set when a back face drawn after the others tied a depth already
+    /// held ([`Options::hide_backs`]): the frame must be drawn again.
+    tie: std::sync::atomic::AtomicBool,
 }
 
 /// How many triangles ahead the setup loop prefetches vertices.
@@ -1849,6 +1895,7 @@ impl Bands<'_> {
         let tested = AtomicU64::new(0);
         let written = AtomicU64::new(0);
         let shaded = AtomicU64::new(0);
+        let hidden_total = AtomicU64::new(0);
         let row_bytes = scene.width as usize * 3;
         let immediate = !self.options.deferred;
         let coverage = if self.options.small_triangles {
@@ -1899,6 +1946,7 @@ impl Bands<'_> {
                 band.wide8 = self.options.wide8;
                 let mut st = BandStats::default();
                 let mut looked_up = 0u64;
+                let mut hidden = 0u64;
                 for (ci, chunk) in chunks.iter().enumerate() {
                     let first = u32::try_from(ci).unwrap_or(0) << set.local_bits;
                     let Some(bin) = chunk.bins.get(b) else {
@@ -1952,6 +2000,29 @@ impl Bands<'_> {
                         }
                     }
                 }
+                // The back faces (direct path only, never coloured at
+                // setup), in draw order, after every other triangle.
+                for (ci, chunk) in chunks.iter().enumerate() {
+                    let first = u32::try_from(ci).unwrap_or(0) << set.local_bits;
+                    let Some(bin) = chunk.back_bins.get(b) else {
+                        continue;
+                    };
+                    for &local in bin {
+                        let setup = &chunk.setups[local as usize];
+                        if band.is_behind(grid, setup) {
+                            hidden += 1;
+                            continue;
+                        }
+                        let id = first | local;
+                        let mut colour = |px: f32, py: f32| {
+                            looked_up += 1;
+                            pack(shader.shade_u8(id, px, py))
+                        };
+                        if band.draw_checking_ties(grid, setup, id, Some(&mut colour), &mut st) {
+                            self.tie.store(true, Ordering::Relaxed);
+                        }
+                    }
+                }
                 let band_shaded = if direct {
                     band.unpack_colours(rgb, bg);
                     looked_up
@@ -1982,11 +2053,13 @@ impl Bands<'_> {
                 tested.fetch_add(st.tested, Ordering::Relaxed);
                 written.fetch_add(st.written, Ordering::Relaxed);
                 shaded.fetch_add(band_shaded, Ordering::Relaxed);
+                hidden_total.fetch_add(hidden, Ordering::Relaxed);
                 self.progress.finished(pixel_rows);
             });
         stats.samples_tested = tested.into_inner();
         stats.samples_written = written.into_inner();
         stats.samples_shaded = shaded.into_inner();
+        stats.hidden = hidden_total.into_inner();
     }
 }
 
@@ -2501,6 +2574,7 @@ pub fn sample_geometry(scene: &Scene, world: &World) -> Vec<Option<SampleGeometr
         1,
         false,
         true,
+        false,
         &mut scratch,
         &mut Stats::default(),
     );
@@ -2525,6 +2599,7 @@ pub fn sample_geometry(scene: &Scene, world: &World) -> Vec<Option<SampleGeometr
             1,
             false,
             true,
+            false,
             &mut g,
             &mut Stats::default(),
         );

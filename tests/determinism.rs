@@ -103,6 +103,13 @@ fn variants() -> Vec<(&'static str, Options)> {
             },
         ),
         (
+            "back faces in draw order",
+            Options {
+                hide_backs: false,
+                ..d
+            },
+        ),
+        (
             "clear every sample",
             Options {
                 clear_touched: false,
@@ -269,4 +276,90 @@ fn a_renderer_reused_for_many_frames_gives_each_frame_its_own_bytes() {
             );
         }
     }
+}
+
+/// Back faces drawn after the others ([`Options::hide_backs`], the direct
+/// flat path): a double-sided quad (the same corners in both windings, two
+/// materials) ties at every sample, and the face earlier in the file wins
+/// whichever side it is; an open tube seen at a slant shows its far wall's
+/// inside (back faces, drawn) above its near wall, which hides the rest
+/// (back faces skipped). The same bytes as in draw order, either way.
+#[test]
+fn back_faces_drawn_last_keep_ties_and_show_insides() {
+    let mtl =
+        "newmtl red\nKa 0 0 0\nKd 1 0 0\nKs 0 0 0\nnewmtl green\nKa 0 0 0\nKd 0 1 0\nKs 0 0 0\n";
+    let corners = "v -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\n";
+    let in_order = Options {
+        hide_backs: false,
+        ..Options::default()
+    };
+    for (faces, first) in [
+        ("usemtl red\nf 1 2 3 4\nusemtl green\nf 4 3 2 1\n", [1, 0]),
+        ("usemtl green\nf 4 3 2 1\nusemtl red\nf 1 2 3 4\n", [0, 1]),
+    ] {
+        let obj = format!("mtllib m.mtl\n{corners}{faces}");
+        let scene = "width = 40\nheight = 30\nshading = \"flat\"\ncull = \"none\"\n\
+                     [camera]\neye = [0, 0, 4]\ntarget = [0, 0, 0]\n\
+                     [[light]]\nposition = [0, 0, 5]\n[[model]]\npath = \"m.obj\"\n";
+        let dir = SceneDir::new(&[("m.obj", &obj), ("m.mtl", mtl), ("s.toml", scene)]);
+        let loaded = dir.load("s.toml");
+        let world = scanline::render::World::new(&loaded, false);
+        let (fast, _) = scanline::render::render_world(&loaded.scene, &world, &Options::default());
+        let (plain, _) = scanline::render::render_world(&loaded.scene, &world, &in_order);
+        assert!(fast == plain, "{faces}: a tie changed");
+        let centre = (15 * 40 + 20) * 3;
+        let [r, g] = [fast.rgb[centre], fast.rgb[centre + 1]];
+        assert!(
+            (r > 0) == (first[0] == 1) && (g > 0) == (first[1] == 1),
+            "{faces}: the first face wins the tie, got {r} {g}"
+        );
+    }
+    // An open tube along y, radius 1, 48 sides, outward faces.
+    let mut obj = String::new();
+    for k in 0..48 {
+        let a = std::f64::consts::TAU * f64::from(k) / 48.0;
+        obj += &format!(
+            "v {} -1 {}\nv {} 1 {}\n",
+            a.cos(),
+            a.sin(),
+            a.cos(),
+            a.sin()
+        );
+    }
+    for k in 0..48 {
+        let (b0, t0, b1, t1) = (
+            2 * k + 1,
+            2 * k + 2,
+            (2 * k + 2) % 96 + 1,
+            (2 * k + 3) % 96 + 1,
+        );
+        obj += &format!("f {b0} {t0} {t1} {b1}\n");
+    }
+    let scene = |cull: &str| {
+        format!(
+            "width = 120\nheight = 90\nshading = \"flat\"\ncull = \"{cull}\"\n\
+             [camera]\neye = [0, 3.5, 3.5]\ntarget = [0, 0, 0]\n\
+             [[light]]\nposition = [2, 5, 4]\n[[model]]\npath = \"m.obj\"\n"
+        )
+    };
+    let dir = SceneDir::new(&[
+        ("m.obj", &obj),
+        ("auto.toml", &scene("auto")),
+        ("back.toml", &scene("back")),
+    ]);
+    let loaded = dir.load("auto.toml");
+    let world = scanline::render::World::new(&loaded, false);
+    let (fast, stats) = scanline::render::render_world(&loaded.scene, &world, &Options::default());
+    let (plain, plain_stats) = scanline::render::render_world(&loaded.scene, &world, &in_order);
+    assert!(fast == plain, "the tube changed");
+    assert!(stats.hidden > 0, "some of the far wall is hidden");
+    assert_eq!(plain_stats.hidden, 0);
+    assert!(stats.samples_tested < plain_stats.samples_tested);
+    let culled = dir.load("back.toml");
+    let (no_backs, _) = scanline::render::render_world(
+        &culled.scene,
+        &scanline::render::World::new(&culled, false),
+        &Options::default(),
+    );
+    assert!(no_backs != fast, "the tube's inside shows");
 }

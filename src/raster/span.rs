@@ -950,6 +950,131 @@ impl Band {
         }
     }
 
+    /// Whether `setup` is behind what the band holds wherever it can
+    /// cover a sample in this band, so that drawing it now or at any later
+    /// point could store nothing: an upper bound on every depth it can
+    /// compute in its bounds is below the nearest-so-far depth of each
+    /// sample it covers (a tiny triangle's own samples, else every sample
+    /// of its bounds). Depths only grow as a frame is drawn, so a `true`
+    /// stays true.
+    ///
+    /// The bound is the largest value of the plane (its `f32` coefficients,
+    /// in `f64`) over the bounds' corners, plus `2^-18` of the sum of its
+    /// three terms' magnitudes: far above the rounding of the plane's
+    /// `f32` evaluation (three roundings of at most `2^-24` each, on terms
+    /// no larger than those magnitudes). A non-finite plane is never
+    /// behind.
+    pub fn is_behind(&self, grid: &Grid, setup: &Setup) -> bool {
+        let rows = self.rows_of(setup);
+        if rows.is_empty() {
+            // It covers nothing in this band.
+            return true;
+        }
+        let p = setup.inv_w;
+        let (v0, a, b, x0, y0) = (
+            f64::from(p.v0),
+            f64::from(p.a),
+            f64::from(p.b),
+            f64::from(p.x0),
+            f64::from(p.y0),
+        );
+        let coord = |c: i64| f64::from(grid.coord(c));
+        let (c0, c1) = (i64::from(setup.cols.0), i64::from(setup.cols.1));
+        let (ta, tb) = (a * (coord(c0) - x0), a * (coord(c1) - x0));
+        let (sa, sb) = (b * (coord(rows.start) - y0), b * (coord(rows.end - 1) - y0));
+        let most = v0 + ta.max(tb) + sa.max(sb);
+        let size = v0.abs() + ta.abs().max(tb.abs()) + sa.abs().max(sb.abs());
+        let bound = most + size * (1.0 / f64::from(1u32 << 18));
+        // `!(bound < d)`, not `d <= bound`: a NaN bound is never behind.
+        let behind = |d: f32| bound < f64::from(d);
+        if setup.cover != 0 {
+            // A tiny triangle's own samples, indexed as `draw_tiny` does:
+            // a sample in a row above the band has a negative index, one
+            // below it an index past the band's end; both are skipped.
+            let shift = setup.tiny_shift();
+            let base = (i64::from(setup.rows.0) - self.row0) * self.cols + c0;
+            let mut mask = setup.cover;
+            while mask != 0 {
+                let k = mask.trailing_zeros();
+                mask &= mask - 1;
+                let (r, c) = (i64::from(k >> shift), i64::from(k & ((1 << shift) - 1)));
+                let Ok(o) = usize::try_from(base + r * self.cols + c) else {
+                    continue;
+                };
+                if let Some(&d) = self.depth.get(o) {
+                    if !behind(d) {
+                        return false;
+                    }
+                }
+            }
+            true
+        } else {
+            let width = usize::try_from(self.cols).unwrap_or(0);
+            let (Ok(lo), Ok(hi)) = (usize::try_from(c0), usize::try_from(c1)) else {
+                return false;
+            };
+            rows.clone().all(|r| {
+                let start = usize::try_from(r - self.row0).unwrap_or(0) * width;
+                self.depth
+                    .get(start + lo..=start + hi)
+                    .is_some_and(|span| span.iter().all(|&d| behind(d)))
+            })
+        }
+    }
+
+    /// Draws `setup` in this band as [`Band::draw`] would (the same
+    /// samples, depths and payloads: exact spans, each sample's depth by
+    /// [`Plane::at_row`](super::plane::Plane::at_row)), one sample at a
+    /// time; returns whether some covered sample's depth equalled the
+    /// depth held, a tie that the draw order decides.
+    pub fn draw_checking_ties(
+        &mut self,
+        grid: &Grid,
+        setup: &Setup,
+        id: u32,
+        mut lazy: Option<&mut dyn FnMut(f32, f32) -> u32>,
+        stats: &mut BandStats,
+    ) -> bool {
+        let edges = setup.edges();
+        let plane = setup.inv_w;
+        let width = usize::try_from(self.cols).unwrap_or(0);
+        let mut payload = if lazy.is_some() { None } else { Some(id) };
+        let mut tie = false;
+        for r in self.rows_of(setup) {
+            let Some((lo, hi)) = setup.span_with(&edges, r) else {
+                continue;
+            };
+            let py = grid.coord(r);
+            let row_depth = plane.row(py);
+            let base = usize::try_from(r - self.row0).unwrap_or(0) * width;
+            for c in lo..=hi {
+                let px = grid.coord(c);
+                let z = plane.at_row(row_depth, px);
+                let o = base + usize::try_from(c).unwrap_or(0);
+                let (Some(d), Some(i)) = (self.depth.get_mut(o), self.id.get_mut(o)) else {
+                    continue;
+                };
+                stats.tested += 1;
+                if z > *d {
+                    *d = z;
+                    *i = match (payload, lazy.as_mut()) {
+                        (Some(p), _) => p,
+                        (None, Some(f)) => {
+                            let v = f(px, py);
+                            payload = Some(v);
+                            v
+                        }
+                        (None, None) => id,
+                    };
+                    stats.written += 1;
+                } else if z == *d {
+                    tie = true;
+                }
+            }
+        }
+        tie
+    }
+
     /// Writes the band's packed colours (the direct flat path: bytes `R,
     /// G, B, 0` in memory order) to `rgb` as bytes: four pixels at a time
     /// as one 8-byte and one 4-byte store (their 12 bytes put together by
@@ -1404,5 +1529,99 @@ mod tests {
                 assert_eq!(auto.1, spans.1, "counts, case {n}");
             }
         }
+    }
+
+    /// [`Band::is_behind`] is sound (a triangle it calls behind stores
+    /// nothing when drawn, in a band that cuts it too), not vacuous (it
+    /// says yes for many), and [`Band::draw_checking_ties`] draws exactly
+    /// what [`Band::draw`] does, reporting the ties of a triangle drawn
+    /// twice.
+    #[test]
+    fn behind_triangles_store_nothing_and_checked_draws_equal_draws() {
+        let mut seed = 7u64;
+        let mut rnd = |scale: f64| {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64 / (1u64 << 53) as f64) * scale
+        };
+        let (mut behind, mut drawn, mut ties) = (0, 0, 0);
+        for samples in [1u32, 2] {
+            let grid = Grid::new(40, 24, samples);
+            let s = i64::from(samples);
+            for n in 0..4000 {
+                let mut tri = |size: f64, near: f64, depth: f64, tag: u32| {
+                    let (cx, cy) = (rnd(44.0) - 2.0, rnd(28.0) - 2.0);
+                    let v = [0; 3].map(|_| ScreenVertex {
+                        x: SubPx::snap(cx + rnd(size)),
+                        y: SubPx::snap(cy + rnd(size)),
+                        inv_w: near + rnd(depth),
+                    });
+                    setup(&v, &grid, tag).map(|s| (s, v))
+                };
+                let mut band = Band::default();
+                // Rows 5..16 (in pixels) of the grid: triangles cross its
+                // top and bottom.
+                band.reset(5 * s, 11 * s, grid.cols, false, NONE);
+                let mut st = BandStats::default();
+                let (fronts, verts): (Vec<Setup>, Vec<_>) = (0..6)
+                    .filter_map(|t| tri([3.0, 12.0, 40.0][n % 3], 0.5, 0.5, t))
+                    .unzip();
+                for (i, f) in fronts.iter().enumerate() {
+                    band.draw::<NoShade>(&grid, f, i as u32, None, None, Coverage::Auto, &mut st);
+                }
+                let size = [0.8, 2.5, 6.0, 20.0][n % 4];
+                // Every third candidate is the last front pushed back by a
+                // hair (2^-12 to 2^-30 of its depth): the bound's margin.
+                let nudged = verts.last().filter(|_| n % 3 == 0).and_then(|v| {
+                    let k = 12 + (n / 3 % 19) as i32;
+                    let v = v.map(|p| ScreenVertex {
+                        inv_w: p.inv_w * (1.0 - 2f64.powi(-k)),
+                        ..p
+                    });
+                    setup(&v, &grid, 99)
+                });
+                let Some(t) = nudged.or_else(|| tri(size, 0.05, 0.75, 99).map(|t| t.0)) else {
+                    continue;
+                };
+                let mut plain = band.clone();
+                let mut pst = BandStats::default();
+                plain.draw::<NoShade>(&grid, &t, 99, None, None, Coverage::Auto, &mut pst);
+                if band.is_behind(&grid, &t) {
+                    behind += 1;
+                    assert_eq!(plain.depth, band.depth, "case {n}: behind, yet stored");
+                    assert_eq!(plain.id, band.id, "case {n}");
+                } else {
+                    drawn += 1;
+                }
+                let mut checked = band.clone();
+                let mut cst = BandStats::default();
+                let tie = checked.draw_checking_ties(&grid, &t, 99, None, &mut cst);
+                assert_eq!(checked.depth, plain.depth, "case {n}: depths");
+                assert_eq!(checked.id, plain.id, "case {n}: winners");
+                assert_eq!(
+                    (cst.tested, cst.written),
+                    (pst.tested, pst.written),
+                    "case {n}"
+                );
+                // The first front drawn again ties where it still holds a
+                // sample (id 0), and there it is not behind.
+                if let Some(f) = fronts.first() {
+                    let mut again = band.clone();
+                    let mut ast = BandStats::default();
+                    let tie = again.draw_checking_ties(&grid, f, 0, None, &mut ast);
+                    let holds = band.id.contains(&0);
+                    assert!(tie || !holds, "case {n}: a front drawn twice");
+                    assert_eq!(ast.written, 0, "case {n}");
+                    assert!(!holds || !band.is_behind(&grid, f), "case {n}");
+                    ties += usize::from(tie);
+                }
+                let _ = tie;
+            }
+        }
+        assert!(
+            behind > 500 && drawn > 500 && ties > 500,
+            "{behind} behind, {drawn} drawn, {ties} ties"
+        );
     }
 }
