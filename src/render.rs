@@ -46,7 +46,12 @@ pub struct Options {
     /// Flat: compute a face's colour only when it wins a sample (else every
     /// face's colour up front).
     pub lazy_flat: bool,
-    /// `cull = "auto"` may cull back faces where that is proven safe.
+    /// `cull = "auto"` may cull back faces of the closed meshes it can
+    /// prove hide them. Snapping can still make such a back face poke
+    /// through beside a silhouette, so each one culled is set up and
+    /// checked against the frame's finished depths ([`Band::would_show`]);
+    /// a frame where one could have stored or tied a sample is drawn
+    /// again without culling.
     pub auto_cull: bool,
     /// Skip lighting terms that are zero for the whole scene.
     pub skip_terms: bool,
@@ -318,6 +323,11 @@ struct Chunk {
     /// With [`Options::hide_backs`], the back faces' bins (drawn after
     /// every chunk's `bins`); else empty.
     back_bins: Vec<Vec<u32>>,
+    /// The back faces `cull = "auto"` culled, set up, with their bins: the
+    /// band pass checks that none of them could have stored or tied a
+    /// sample (else the frame is drawn again without culling).
+    culled: Vec<Setup>,
+    culled_bins: Vec<Vec<u32>>,
     stats: Stats,
     /// A clipped polygon, kept for the next triangle that is clipped.
     polygon: Vec<ClipVertex>,
@@ -687,6 +697,7 @@ fn render_inner(
         buffers: bands,
         progress,
         tie: std::sync::atomic::AtomicBool::new(false),
+        culled_shows: std::sync::atomic::AtomicBool::new(false),
         ids: want_surfaces.then(|| {
             std::sync::Mutex::new(vec![
                 NONE;
@@ -763,14 +774,19 @@ fn render_inner(
         }
     };
     scratch.lights = ctx.lights;
-    if pass.tie.load(Ordering::Relaxed) {
-        // A back face drawn out of order tied a depth: the draw order
-        // decides who wins, so the frame is drawn again in order.
-        let in_order = Options {
-            hide_backs: false,
+    // A back face drawn out of order tied a depth (the draw order decides
+    // who wins), or one that `auto` culled could have shown (snapping can
+    // make a back face of a closed mesh poke through, at a silhouette):
+    // the frame is drawn again in order, or without culling.
+    let tie = pass.tie.load(Ordering::Relaxed);
+    let culled_shows = pass.culled_shows.load(Ordering::Relaxed);
+    if tie || culled_shows {
+        let again = Options {
+            hide_backs: options.hide_backs && !tie,
+            auto_cull: options.auto_cull && !culled_shows,
             ..*options
         };
-        return render_inner(scene, world, &in_order, want_surfaces, scratch, frame);
+        return render_inner(scene, world, &again, want_surfaces, scratch, frame);
     }
     (stats, surfaces)
 }
@@ -1021,6 +1037,9 @@ struct ModelFrame {
     /// Every triangle is outside the clip volume (by the bounding box).
     outside: bool,
     cull_back: bool,
+    /// The culling is `auto`'s: each culled back face is kept to be
+    /// checked ([`Chunk::culled`]).
+    check_culled: bool,
     slot_base: u32,
     vert_base: usize,
     tri_base: usize,
@@ -1069,6 +1088,7 @@ fn build_setups(
         frames.push(ModelFrame {
             outside: options.bounds_reject && outside_volume(model, clip_from_world, &volume),
             cull_back,
+            check_culled: cull_back && scene.cull == Cull::Auto,
             slot_base,
             vert_base,
             tri_base,
@@ -1476,6 +1496,12 @@ impl<'a> ChunkJob<'a> {
         for b in &mut out.bins {
             b.clear();
         }
+        out.culled.clear();
+        out.culled_bins.resize_with(self.n_bands, Vec::new);
+        out.culled_bins.truncate(self.n_bands);
+        for b in &mut out.culled_bins {
+            b.clear();
+        }
         let back_bands = if self.defer_backs { self.n_bands } else { 0 };
         out.back_bins.resize_with(back_bands, Vec::new);
         out.back_bins.truncate(back_bands);
@@ -1552,6 +1578,7 @@ impl<'a> ChunkJob<'a> {
             let face = Face {
                 model,
                 cull_back: mf.cull_back,
+                check_culled: mf.check_culled,
                 index: tri.face,
                 draw: Draw {
                     model: model_index,
@@ -1689,8 +1716,19 @@ impl<'a> ChunkJob<'a> {
         let Some(s) = setup(&sv, self.grid, draw.slot) else {
             return false;
         };
+        // Rows are within the grid, so not negative.
+        let first = (s.rows.0.unsigned_abs() / self.band_sample_rows) as usize;
+        let last =
+            ((s.rows.1.unsigned_abs() / self.band_sample_rows) as usize).min(self.n_bands - 1);
         if face.cull_back && s.back() {
             st.culled += 1;
+            if face.check_culled {
+                let k = u32::try_from(out.culled.len()).unwrap_or(u32::MAX);
+                for bin in &mut out.culled_bins[first..=last] {
+                    bin.push(k);
+                }
+                out.culled.push(s);
+            }
             return true;
         }
         let eager = self.eager_front && !s.back() && draw.slot < COLOUR_TAG;
@@ -1701,10 +1739,6 @@ impl<'a> ChunkJob<'a> {
         if self.keep_draws {
             out.draws.push(draw);
         }
-        // Rows are within the grid, so not negative.
-        let first = (s.rows.0.unsigned_abs() / self.band_sample_rows) as usize;
-        let last =
-            ((s.rows.1.unsigned_abs() / self.band_sample_rows) as usize).min(self.n_bands - 1);
         let bins = if self.defer_backs && s.back() {
             &mut out.back_bins
         } else {
@@ -1804,6 +1838,8 @@ struct Face<'a> {
     model: &'a WorldModel,
     /// Whether its model's back faces are culled this frame.
     cull_back: bool,
+    /// Whether they are culled by `auto` (and kept to be checked).
+    check_culled: bool,
     /// Index in the model's faces.
     index: u32,
     draw: Draw,
@@ -1854,6 +1890,9 @@ struct Bands<'a> {
     /// Set when a back face drawn after the others tied a depth already
     /// held ([`Options::hide_backs`]): the frame must be drawn again.
     tie: std::sync::atomic::AtomicBool,
+    /// Set when a back face that `cull = "auto"` culled could have stored
+    /// or tied a sample: the frame must be drawn again without culling.
+    culled_shows: std::sync::atomic::AtomicBool,
 }
 
 /// How many triangles ahead the setup loop prefetches vertices.
@@ -2023,7 +2062,26 @@ impl Bands<'_> {
                         }
                     }
                 }
+                // Whether a back face that `auto` culled could have stored
+                // or tied a sample of the band as drawn (everything else
+                // is): if so, culling it changed the image.
+                let check_culled = |band: &mut Band| {
+                    for chunk in chunks {
+                        let Some(bin) = chunk.culled_bins.get(b) else {
+                            continue;
+                        };
+                        for &k in bin {
+                            if self.culled_shows.load(Ordering::Relaxed) {
+                                return;
+                            }
+                            if band.would_show(grid, &chunk.culled[k as usize]) {
+                                self.culled_shows.store(true, Ordering::Relaxed);
+                            }
+                        }
+                    }
+                };
                 let band_shaded = if direct {
+                    check_culled(band);
                     band.unpack_colours(rgb, bg);
                     looked_up
                 } else {
@@ -2035,6 +2093,7 @@ impl Bands<'_> {
                         immediate.then_some(shader),
                         &mut st,
                     );
+                    check_culled(band);
                     let mut sh = 0u64;
                     band.resolve(grid, shader, scene.background, rgb, &mut sh);
                     if let Some(ids) = &self.ids {
@@ -2839,6 +2898,7 @@ mod tests {
             frames.push(ModelFrame {
                 outside: false,
                 cull_back: false,
+                check_culled: false,
                 slot_base: 0,
                 vert_base: 0,
                 tri_base: 0,

@@ -265,6 +265,90 @@ fn auto_culling_never_changes_the_image() {
     }
 }
 
+/// A UV sphere of 160 x 80 (25 280 triangles, closed, outward, star
+/// shaped): snapped to 1/256 pixel, a back face beside the silhouette can
+/// come out nearer than the front face over it at a sample (1 pixel in
+/// each of these two views at 1080p, found among 120 random ones), so
+/// culling it would change the image. `auto` checks every back face it
+/// culled against the finished depths and draws such a frame again
+/// without culling: the same bytes as `cull = "none"`, in every mode.
+#[test]
+fn auto_culling_is_exact_at_a_silhouette_where_snapping_shows_a_back_face() {
+    let (n, m) = (160, 80);
+    let mut obj = String::from("v 0.000000000 1.000000000 0.000000000\n");
+    for i in 1..m {
+        let ph = std::f64::consts::PI * f64::from(i) / f64::from(m);
+        for j in 0..n {
+            let th = 2.0 * std::f64::consts::PI * f64::from(j) / f64::from(n);
+            obj += &format!(
+                "v {:.9} {:.9} {:.9}\n",
+                ph.sin() * th.cos(),
+                ph.cos(),
+                ph.sin() * th.sin()
+            );
+        }
+    }
+    obj += "v 0.000000000 -1.000000000 0.000000000\n";
+    let at = |i: u32, j: u32| 2 + (i - 1) * n + j % n;
+    let last = 2 + (m - 1) * n;
+    for j in 0..n {
+        obj += &format!("f 1 {} {}\n", at(1, j + 1), at(1, j));
+    }
+    for i in 1..m - 1 {
+        for j in 0..n {
+            let (a, b, c, d) = (at(i, j), at(i, j + 1), at(i + 1, j + 1), at(i + 1, j));
+            obj += &format!("f {a} {b} {c}\nf {a} {c} {d}\n");
+        }
+    }
+    for j in 0..n {
+        obj += &format!("f {last} {} {}\n", at(m - 1, j), at(m - 1, j + 1));
+    }
+    for (eye, redrawn) in [
+        (
+            "[-1.7133635775734763, -3.554606759611441, 3.783366997479984]",
+            true,
+        ),
+        (
+            "[-2.4774102075986484, -3.2123323894796587, 0.9820781869402025]",
+            true,
+        ),
+        (
+            "[-2.2691319184359964, -0.8636988499739666, 0.5371256803074496]",
+            false,
+        ),
+    ] {
+        for shading in ["flat", "phong"] {
+            let scene = |cull: &str| {
+                format!(
+                    "width = 1920\nheight = 1080\nshading = \"{shading}\"\ncull = \"{cull}\"\n\
+                     [camera]\neye = {eye}\ntarget = [0, 0, 0]\n[[model]]\npath = \"m.obj\"\n"
+                )
+            };
+            let dir = SceneDir::new(&[
+                ("m.obj", &obj),
+                ("auto.toml", &scene("auto")),
+                ("none.toml", &scene("none")),
+            ]);
+            let auto = dir.load("auto.toml");
+            let world = scanline::render::World::new(&auto, shading == "phong");
+            let (f, stats) =
+                scanline::render::render_world(&auto.scene, &world, &Options::default());
+            let none = dir.load("none.toml");
+            let (g, _) = scanline::render::render_world(&none.scene, &world, &Options::default());
+            assert!(
+                f == g,
+                "{shading} from {eye}: auto culling changed the image"
+            );
+            // Drawn again without culling exactly where culling mattered.
+            assert_eq!(
+                stats.culled == 0,
+                redrawn,
+                "{shading} from {eye}: {stats:?}"
+            );
+        }
+    }
+}
+
 #[test]
 fn auto_culling_is_off_inside_a_closed_mesh() {
     let cube = std::fs::read_to_string(common::models().join("cube.obj")).unwrap();

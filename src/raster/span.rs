@@ -5,7 +5,7 @@
 //! afterwards, once a sample, for the winner only ([`Band::resolve`]).
 
 use glam::Vec3;
-use wide::{f32x4, i32x4};
+use wide::{f32x4, f32x8, i32x4};
 
 use super::{Grid, Setup, SmallEdges};
 use crate::light::{clamp01, to_u8};
@@ -171,7 +171,19 @@ pub struct Band {
     /// may change and [`Band::unpack_colours`] and [`Band::resolve`] read
     /// (every other is the background).
     pub touched: Touched,
+    /// The least depth of each `TILE x TILE` tile of the band (row-major,
+    /// `cols.div_ceil(TILE)` a row) when [`Band::make_tiles`] ran, over the
+    /// touched samples; [`Band::is_behind`]'s proof for large triangles.
+    /// Depths only grow, so they stay lower bounds as the band is drawn.
+    tile_least: Vec<f32>,
+    /// Whether `tile_least` is made for this frame.
+    tiles_made: bool,
+    /// `make_tiles`' column accumulators, kept between frames.
+    tile_lanes: Vec<f32x8>,
 }
+
+/// The side of [`Band::make_tiles`]' tiles, in samples.
+const TILE: usize = 8;
 
 /// A rectangle of a band's samples, band-relative and half-open: columns
 /// `cols.0..cols.1` of rows `rows.0..rows.1`.
@@ -606,6 +618,7 @@ impl Band {
         let width = usize::try_from(cols).unwrap_or(0);
         let all = Touched::all(cols, rows);
         self.touched = if immediate { all } else { touched };
+        self.tiles_made = false;
         if self.touched != all && self.depth.len() >= n && self.id.len() >= n {
             self.depth.truncate(n);
             self.id.truncate(n);
@@ -950,13 +963,65 @@ impl Band {
         }
     }
 
+    /// Makes the least depth of every tile from the depths held now
+    /// ([`Band::is_behind`] reads them): eight lanes a row of a tile, one
+    /// reduction a tile. Samples outside the touched rectangle are left
+    /// out (no triangle reaches them); a tile with none is `+inf`.
+    pub fn make_tiles(&mut self) {
+        let width = usize::try_from(self.cols).unwrap_or(0);
+        let per_row = width.div_ceil(TILE);
+        let n_rows = usize::try_from(self.rows).unwrap_or(0);
+        self.tile_least.clear();
+        self.tile_least
+            .resize(per_row * n_rows.div_ceil(TILE), f32::INFINITY);
+        let t = self.touched;
+        // Whole tiles over the touched columns: the samples of a tile
+        // outside them are never drawn and hold whatever they hold, and a
+        // least over more samples can only be smaller.
+        let (k0, k1) = (
+            t.cols.0.min(width) / TILE,
+            t.cols.1.min(width).div_ceil(TILE),
+        );
+        let (a, b) = (k0 * TILE, (k1 * TILE).min(width));
+        self.tile_lanes.clear();
+        self.tile_lanes
+            .resize(k1.saturating_sub(k0), f32x8::splat(f32::INFINITY));
+        let rows = t.rows.0.min(n_rows)..t.rows.1.min(n_rows);
+        for r in rows.clone() {
+            let Some(row) = self.depth.get(r * width + a..r * width + b) else {
+                break;
+            };
+            let mut chunks = row.chunks_exact(TILE);
+            let mut lanes = self.tile_lanes.iter_mut();
+            for (lane, c) in (&mut lanes).zip(&mut chunks) {
+                let v = f32x8::new([c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7]]);
+                *lane = lane.fast_min(v);
+            }
+            let rest = chunks.remainder();
+            if let (Some(lane), false) = (lanes.next(), rest.is_empty()) {
+                let mut v = [f32::INFINITY; TILE];
+                v[..rest.len()].copy_from_slice(rest);
+                *lane = lane.fast_min(f32x8::from(v));
+            }
+            if r % TILE == TILE - 1 || r + 1 == rows.end {
+                let base = (r / TILE) * per_row + k0;
+                for (least, lane) in self.tile_least[base..].iter_mut().zip(&mut self.tile_lanes) {
+                    *least = lane.to_array().iter().fold(f32::INFINITY, |m, &d| m.min(d));
+                    *lane = f32x8::splat(f32::INFINITY);
+                }
+            }
+        }
+        self.tiles_made = true;
+    }
+
     /// Whether `setup` is behind what the band holds wherever it can
     /// cover a sample in this band, so that drawing it now or at any later
     /// point could store nothing: an upper bound on every depth it can
     /// compute in its bounds is below the nearest-so-far depth of each
     /// sample it covers (a tiny triangle's own samples, else every sample
-    /// of its bounds). Depths only grow as a frame is drawn, so a `true`
-    /// stays true.
+    /// of the [`Band::make_tiles`] tiles its bounds touch, the tiles made
+    /// the first time one is needed). Depths only grow as a frame is
+    /// drawn, so a `true` stays true.
     ///
     /// The bound is the largest value of the plane (its `f32` coefficients,
     /// in `f64`) over the bounds' corners, plus `2^-18` of the sum of its
@@ -964,7 +1029,7 @@ impl Band {
     /// `f32` evaluation (three roundings of at most `2^-24` each, on terms
     /// no larger than those magnitudes). A non-finite plane is never
     /// behind.
-    pub fn is_behind(&self, grid: &Grid, setup: &Setup) -> bool {
+    pub fn is_behind(&mut self, grid: &Grid, setup: &Setup) -> bool {
         let rows = self.rows_of(setup);
         if rows.is_empty() {
             // It covers nothing in this band.
@@ -1013,13 +1078,71 @@ impl Band {
             let (Ok(lo), Ok(hi)) = (usize::try_from(c0), usize::try_from(c1)) else {
                 return false;
             };
-            rows.clone().all(|r| {
-                let start = usize::try_from(r - self.row0).unwrap_or(0) * width;
-                self.depth
-                    .get(start + lo..=start + hi)
-                    .is_some_and(|span| span.iter().all(|&d| behind(d)))
-            })
+            // The least depth of the tiles that hold the bounds' samples
+            // in this band: a least over more samples can only be smaller.
+            if !self.tiles_made {
+                self.make_tiles();
+            }
+            let per_row = width.div_ceil(TILE);
+            let r0 = usize::try_from(rows.start - self.row0).unwrap_or(0) / TILE;
+            let r1 = usize::try_from(rows.end - 1 - self.row0).unwrap_or(0) / TILE;
+            let mut nearest = f32::INFINITY;
+            for tr in r0..=r1 {
+                let Some(tiles) = self
+                    .tile_least
+                    .get(tr * per_row + lo / TILE..=tr * per_row + hi / TILE)
+                else {
+                    return false;
+                };
+                nearest = tiles.iter().fold(nearest, |m, &d| m.min(d));
+            }
+            behind(nearest)
         }
+    }
+
+    /// Whether drawing `setup` in this band now would store a sample or
+    /// tie a depth held: some sample it covers has a depth at least the
+    /// one held (each depth as [`Band::draw`] computes it).
+    pub fn would_show(&mut self, grid: &Grid, setup: &Setup) -> bool {
+        // The quick proof first: behind everything it could cover.
+        if self.is_behind(grid, setup) {
+            return false;
+        }
+        let plane = setup.inv_w;
+        let reaches = |o: usize, px: f32, row: f32| {
+            self.depth
+                .get(o)
+                .is_some_and(|&d| plane.at_row(row, px) >= d)
+        };
+        if setup.cover != 0 {
+            // A tiny triangle's own samples, indexed as `draw_tiny` does.
+            let (c0, r0) = (i64::from(setup.cols.0), i64::from(setup.rows.0));
+            let shift = setup.tiny_shift();
+            let base = (r0 - self.row0) * self.cols + c0;
+            let mut mask = setup.cover;
+            while mask != 0 {
+                let k = mask.trailing_zeros();
+                mask &= mask - 1;
+                let (r, c) = (i64::from(k >> shift), i64::from(k & ((1 << shift) - 1)));
+                let Ok(o) = usize::try_from(base + r * self.cols + c) else {
+                    continue;
+                };
+                if reaches(o, grid.coord(c0 + c), plane.row(grid.coord(r0 + r))) {
+                    return true;
+                }
+            }
+            return false;
+        }
+        let edges = setup.edges();
+        let width = usize::try_from(self.cols).unwrap_or(0);
+        self.rows_of(setup).any(|r| {
+            let Some((lo, hi)) = setup.span_with(&edges, r) else {
+                return false;
+            };
+            let row = plane.row(grid.coord(r));
+            let base = usize::try_from(r - self.row0).unwrap_or(0) * width;
+            (lo..=hi).any(|c| reaches(base + usize::try_from(c).unwrap_or(0), grid.coord(c), row))
+        })
     }
 
     /// Draws `setup` in this band as [`Band::draw`] would (the same
@@ -1545,7 +1668,7 @@ mod tests {
                 .wrapping_add(1442695040888963407);
             ((seed >> 11) as f64 / (1u64 << 53) as f64) * scale
         };
-        let (mut behind, mut drawn, mut ties) = (0, 0, 0);
+        let (mut behind, mut drawn, mut ties, mut shown) = (0, 0, 0, 0);
         for samples in [1u32, 2] {
             let grid = Grid::new(40, 24, samples);
             let s = i64::from(samples);
@@ -1597,6 +1720,9 @@ mod tests {
                 let mut checked = band.clone();
                 let mut cst = BandStats::default();
                 let tie = checked.draw_checking_ties(&grid, &t, 99, None, &mut cst);
+                let shows = band.would_show(&grid, &t);
+                assert_eq!(shows, tie || cst.written > 0, "case {n}: would show");
+                shown += usize::from(shows);
                 assert_eq!(checked.depth, plain.depth, "case {n}: depths");
                 assert_eq!(checked.id, plain.id, "case {n}: winners");
                 assert_eq!(
@@ -1620,8 +1746,8 @@ mod tests {
             }
         }
         assert!(
-            behind > 500 && drawn > 500 && ties > 500,
-            "{behind} behind, {drawn} drawn, {ties} ties"
+            behind > 500 && drawn > 500 && ties > 500 && shown > 500,
+            "{behind} behind, {drawn} drawn, {ties} ties, {shown} shown"
         );
     }
 }
