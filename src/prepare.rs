@@ -321,12 +321,39 @@ fn in_or_on(p: DVec3, a: DVec3, b: DVec3, c: DVec3, n: DVec3) -> bool {
     turn(a, b, p, n) >= 0.0 && turn(b, c, p, n) >= 0.0 && turn(c, a, p, n) >= 0.0
 }
 
+/// Whether vertex `p`, with ring neighbours `q`, keeps triangle `t` (which
+/// turns `n`'s way, `p` not one of its corners) from being cut: a vertex
+/// elsewhere when it lies in or on the triangle ([`in_or_on`]); one at a
+/// corner's position, where the polygon touches itself (a hole's bridge, two
+/// parts meeting at a point), when one of its two edges leaves that corner
+/// into the triangle (a neighbour strictly inside the triangle's angle
+/// there). Its edges along the triangle's sides or outside it do not.
+fn blocks(p: DVec3, q: [DVec3; 2], t: [DVec3; 3], n: DVec3) -> bool {
+    let [a, b, c] = t;
+    if p != a && p != b && p != c {
+        return in_or_on(p, a, b, c, n);
+    }
+    q.iter().any(|&q| {
+        let (ab, bc, ca) = (
+            turn(a, b, q, n) > 0.0,
+            turn(b, c, q, n) > 0.0,
+            turn(c, a, q, n) > 0.0,
+        );
+        (p == a && ab && ca) || (p == b && ab && bc) || (p == c && bc && ca)
+    })
+}
+
 /// Triangulates a polygon (local corner indices), SCENE.md "Normals": the
 /// fan (0, k, k+1) when every fan triangle turns the polygon's way strictly
 /// and no other vertex lies in or on one; otherwise ear clipping in the
 /// polygon's plane, cutting each time the first ear in vertex order. A
 /// polygon with no ear (self-intersecting) cuts its first convex corner, or
-/// its first corner.
+/// its first corner. Where a polygon touches itself (a vertex visited
+/// twice: a hole's bridge, parts meeting at a point), a vertex at a
+/// triangle's corner is judged by its edges (`blocks`), and a spike out
+/// and back (a corner whose neighbours are at one place) is cut first; the
+/// contract is silent there, and this cuts such polygons into triangles
+/// inside them.
 ///
 /// The answer is that of the plain tests (every vertex against every fan
 /// triangle, every remaining vertex against every candidate ear), each
@@ -358,7 +385,12 @@ pub fn triangulate(pts: &[DVec3], n: DVec3) -> Vec<[u32; 3]> {
     let fan_ok = fan_turns
         && (fan_provably_empty(pts, n) || {
             let tree = tree.insert(VertexTree::new(pts));
-            (1..count - 1).all(|k| tree.find(pts, [0, k, k + 1], 0, n).is_none())
+            let prev: Vec<usize> = (0..count).map(|i| (i + count - 1) % count).collect();
+            let next: Vec<usize> = (0..count).map(|i| (i + 1) % count).collect();
+            (1..count - 1).all(|k| {
+                tree.find(pts, [0, k, k + 1], 0, n, (&prev, &next))
+                    .is_none()
+            })
         });
     if fan_ok {
         return (1..count32 - 1).map(|k| [0, k, k + 1]).collect();
@@ -586,9 +618,17 @@ impl VertexTree {
     }
 
     /// The first vertex from place `from` of the order on, still in the
-    /// polygon and other than the three corners, that lies in or on
-    /// triangle `corners` (by [`in_or_on`]), if there is one.
-    fn find(&mut self, pts: &[DVec3], corners: [usize; 3], from: usize, n: DVec3) -> Option<usize> {
+    /// polygon and other than the three corners, that keeps triangle
+    /// `corners` from being cut (by [`blocks`], with its neighbours in the
+    /// ring `prev`, `next`), if there is one.
+    fn find(
+        &mut self,
+        pts: &[DVec3],
+        corners: [usize; 3],
+        from: usize,
+        n: DVec3,
+        (prev, next): (&[usize], &[usize]),
+    ) -> Option<usize> {
         let [a, b, c] = corners.map(|i| pts[i]);
         // Boxes are passed over only with finite inputs, which keeps the
         // reasoning of `turn_upper` about plain numbers.
@@ -615,7 +655,9 @@ impl VertexTree {
             if node.right == 0 {
                 let run = from.max(node.start as usize)..node.end as usize;
                 let found = self.order[run].iter().map(|&j| j as usize).find(|&j| {
-                    self.live[j] && !corners.contains(&j) && in_or_on(pts[j], a, b, c, n)
+                    self.live[j]
+                        && !corners.contains(&j)
+                        && blocks(pts[j], [pts[prev[j]], pts[next[j]]], [a, b, c], n)
                 });
                 if found.is_some() {
                     return found;
@@ -679,7 +721,17 @@ fn ear_clip(pts: &[DVec3], n: DVec3, tree: VertexTree) -> Vec<[u32; 3]> {
         ears: BTreeSet::new(),
         convex: BTreeSet::new(),
         blocked_by: vec![Vec::new(); count],
+        spikes: BTreeSet::new(),
     };
+    for v in 0..count {
+        clip.check_spike(v);
+    }
+    // The vertices at each place that more than one of them shares.
+    let mut same: HashMap<[u64; 3], Vec<usize>> = HashMap::default();
+    for (i, &p) in pts.iter().enumerate() {
+        same.entry(place_key(p)).or_default().push(i);
+    }
+    same.retain(|_, group| group.len() > 1);
     // The first remaining vertex in index order.
     let mut head = 0;
     let mut out = Vec::with_capacity(count - 2);
@@ -687,7 +739,13 @@ fn ear_clip(pts: &[DVec3], n: DVec3, tree: VertexTree) -> Vec<[u32; 3]> {
     let tri =
         |a: usize, b: usize, c: usize| [a, b, c].map(|i| u32::try_from(i).unwrap_or(u32::MAX));
     for _ in 3..count {
+        // A spike goes first: it covers nothing, and an ear beside it
+        // could reach over the part of the polygon it points into.
+        let spike = clip.spikes.first().copied();
         let cut = loop {
+            if let Some(v) = spike {
+                break v;
+            }
             let ear = clip.ears.first().copied();
             match clip.unknown.first().copied() {
                 Some(u) if ear.is_none_or(|e| u < e) => clip.judge(u),
@@ -698,8 +756,11 @@ fn ear_clip(pts: &[DVec3], n: DVec3, tree: VertexTree) -> Vec<[u32; 3]> {
         out.push(tri(a, cut, c));
         clip.set(cut, Corner::Reflex);
         clip.tree.remove(cut);
+        clip.spikes.remove(&cut);
         clip.next[a] = c;
         clip.prev[c] = a;
+        clip.check_spike(a);
+        clip.check_spike(c);
         if cut == head {
             head = c;
         }
@@ -709,6 +770,31 @@ fn ear_clip(pts: &[DVec3], n: DVec3, tree: VertexTree) -> Vec<[u32; 3]> {
             if clip.tree.live[v] && clip.corners[v] == Corner::Blocked(cut) {
                 let from = clip.tree.after(cut);
                 clip.set(v, Corner::Unknown(from));
+            }
+        }
+        // Where the polygon touches itself, whether a vertex blocks depends
+        // on its neighbours (see `blocks`), and `a` and `c` have new ones:
+        // every corner whose triangle has a corner at their place (a
+        // vertex there or beside one), and every corner they blocked, is
+        // judged again from the start.
+        for x in [a, c] {
+            let Some(group) = same.get(&place_key(pts[x])) else {
+                continue;
+            };
+            for &d in group {
+                if d == x || !clip.tree.live[d] {
+                    continue;
+                }
+                for v in [d, clip.prev[d], clip.next[d]] {
+                    if clip.tree.live[v] {
+                        clip.set(v, Corner::Unknown(0));
+                    }
+                }
+            }
+            for v in std::mem::take(&mut clip.blocked_by[x]) {
+                if clip.tree.live[v] && clip.corners[v] == Corner::Blocked(x) {
+                    clip.set(v, Corner::Unknown(0));
+                }
             }
         }
     }
@@ -740,9 +826,21 @@ struct Clipper<'a> {
     /// Per vertex, the corners found blocked by it (some since judged
     /// again: their state says whether they still are).
     blocked_by: Vec<Vec<usize>>,
+    /// The corners whose two neighbours are at one place (a spike out and
+    /// back, only where the polygon touches itself).
+    spikes: BTreeSet<usize>,
 }
 
 impl Clipper<'_> {
+    /// Records whether corner `v` is a spike, with its current neighbours.
+    fn check_spike(&mut self, v: usize) {
+        if self.pts[self.prev[v]] == self.pts[self.next[v]] && self.prev[v] != v {
+            self.spikes.insert(v);
+        } else {
+            self.spikes.remove(&v);
+        }
+    }
+
     /// Records `state` as corner `v`'s.
     fn set(&mut self, v: usize, state: Corner) {
         match self.corners[v] {
@@ -773,13 +871,19 @@ impl Clipper<'_> {
         };
         let state = if turn(self.pts[a], self.pts[v], self.pts[c], self.n) > 0.0 {
             self.tree
-                .find(self.pts, [a, v, c], from, self.n)
+                .find(self.pts, [a, v, c], from, self.n, (&self.prev, &self.next))
                 .map_or(Corner::Ear, Corner::Blocked)
         } else {
             Corner::Reflex
         };
         self.set(v, state);
     }
+}
+
+/// A polygon vertex's place as bits (`+0` and `-0` the same), so that the
+/// vertices at one place are found together.
+fn place_key(p: DVec3) -> [u64; 3] {
+    p.to_array().map(|x| if x == 0.0 { 0 } else { x.to_bits() })
 }
 
 /// A position's bit pattern, so that vertices at the same place weld.
@@ -1164,7 +1268,10 @@ pub(crate) mod tests {
             turn(a, b, c, n) > 0.0
                 && (0..count)
                     .filter(|&j| j != 0 && j != k && j != k + 1)
-                    .all(|j| !in_or_on(pts[j as usize], a, b, c, n))
+                    .all(|j| {
+                        let q = [(j + count - 1) % count, (j + 1) % count].map(|i| pts[i as usize]);
+                        !blocks(pts[j as usize], q, [a, b, c], n)
+                    })
         });
         if fan_ok {
             return (1..count - 1).map(|k| [0, k, k + 1]).collect();
@@ -1187,21 +1294,25 @@ pub(crate) mod tests {
             let is_ear = |i: usize| {
                 let (a, b, c) = corner(i);
                 is_convex(i)
-                    && remaining
-                        .iter()
-                        .filter(|&&j| j != a && j != b && j != c)
-                        .all(|&j| {
-                            !in_or_on(
-                                pts[j as usize],
-                                pts[a as usize],
-                                pts[b as usize],
-                                pts[c as usize],
+                    && (0..m)
+                        .filter(|&k| ![a, b, c].contains(&remaining[k]))
+                        .all(|k| {
+                            let q = [remaining[(k + m - 1) % m], remaining[(k + 1) % m]];
+                            !blocks(
+                                pts[remaining[k] as usize],
+                                q.map(|j| pts[j as usize]),
+                                [a, b, c].map(|j| pts[j as usize]),
                                 n,
                             )
                         })
             };
+            let spike = |i: usize| {
+                let (a, _, c) = corner(i);
+                pts[a as usize] == pts[c as usize]
+            };
             let cut = (0..m)
-                .find(|&i| is_ear(i))
+                .find(|&i| spike(i))
+                .or_else(|| (0..m).find(|&i| is_ear(i)))
                 .or_else(|| (0..m).find(|&i| is_convex(i)))
                 .unwrap_or(0);
             let (a, b, c) = corner(cut);
@@ -1979,7 +2090,7 @@ pub(crate) mod tests {
         let mut out = Vec::new();
         for case in 0..6000 {
             let n = 4 + rng.below(if case % 50 == 0 { 400 } else { 40 });
-            let kind = case % 13;
+            let kind = case % 15;
             let mut pts: Vec<DVec3> = match kind {
                 // Convex, evenly or unevenly spaced.
                 0 | 1 => {
@@ -2103,6 +2214,38 @@ pub(crate) mod tests {
                     }
                     pts
                 }
+                // A hole joined to the outside by a bridge (its two ends
+                // each visited twice), either way round.
+                13 => {
+                    let outer = circle(n / 2 + 3, 1.0, rng.next(), DVec3::ZERO);
+                    let mut hole =
+                        circle(n / 2 + 3, 0.2 + 0.5 * rng.next(), rng.next(), DVec3::ZERO);
+                    hole.reverse();
+                    let (i, k) = (rng.below(outer.len()), rng.below(hole.len()));
+                    let mut pts: Vec<DVec3> = outer[..=i].to_vec();
+                    pts.extend(hole[k..].iter().chain(&hole[..=k]));
+                    pts.extend(&outer[i..]);
+                    if rng.next() < 0.5 {
+                        pts.reverse();
+                    }
+                    pts
+                }
+                // A star-shaped polygon that comes back to one of its
+                // vertices (parts meeting at a point, or a spike).
+                14 => {
+                    let mut pts: Vec<DVec3> = (0..n)
+                        .map(|i| {
+                            let a = i as f64 / n as f64 * std::f64::consts::TAU;
+                            let r = 0.2 + rng.next();
+                            DVec3::new(r * a.cos(), r * a.sin(), 0.0)
+                        })
+                        .collect();
+                    for _ in 0..1 + rng.below(3) {
+                        let (i, j) = (rng.below(pts.len()), rng.below(pts.len()));
+                        pts.insert(j, pts[i]);
+                    }
+                    pts
+                }
                 // Convex, jittered.
                 _ => circle(n, 1.0, rng.next(), DVec3::ZERO)
                     .into_iter()
@@ -2129,6 +2272,75 @@ pub(crate) mod tests {
             out.push(pts);
         }
         out
+    }
+
+    /// Polygons that touch themselves (a hole joined to the outside by a
+    /// bridge, two triangles meeting at a point, a spike out and back)
+    /// are cut into triangles inside them: none turns against the polygon,
+    /// the ones that turn its way cover its area, and the plain twin and
+    /// the reference renderer's own triangulation cut the same ones.
+    #[test]
+    fn polygons_that_touch_themselves_triangulate_inside_them() {
+        let keyhole = [
+            d(1.0, 0.0),
+            d(1.0, 1.0),
+            d(-1.0, 1.0),
+            d(-1.0, -1.0),
+            d(1.0, -1.0),
+            d(1.0, 0.0),
+            d(0.5, 0.0),
+            d(0.5, -0.5),
+            d(-0.5, -0.5),
+            d(-0.5, 0.5),
+            d(0.5, 0.5),
+            d(0.5, 0.0),
+        ];
+        let touch = [
+            d(-1.0, -1.0),
+            d(0.0, -1.0),
+            d(1.0, -1.0),
+            d(1.0, 1.0),
+            d(0.0, -1.0),
+            d(-1.0, 1.0),
+        ];
+        let spike = [
+            d(-1.0, -1.0),
+            d(1.0, -1.0),
+            d(1.0, 0.0),
+            d(1.5, 0.0),
+            d(1.0, 0.0),
+            d(1.0, 1.0),
+            d(-1.0, 1.0),
+        ];
+        for (name, pts, area) in [
+            ("keyhole", &keyhole[..], 3.0),
+            ("touch", &touch[..], 2.0),
+            ("spike", &spike[..], 4.0),
+        ] {
+            let tris = triangulate(pts, DVec3::Z);
+            assert_eq!(tris.len(), pts.len() - 2, "{name}");
+            let mut covered = 0.0;
+            for t in &tris {
+                let a = turn(
+                    pts[t[0] as usize],
+                    pts[t[1] as usize],
+                    pts[t[2] as usize],
+                    DVec3::Z,
+                );
+                assert!(a >= 0.0, "{name}: {t:?} turns against the polygon");
+                covered += a / 2.0;
+            }
+            assert!(
+                (covered - area).abs() < 1e-12,
+                "{name}: covers {covered}, not {area}"
+            );
+            assert_eq!(plain_triangulate(pts, DVec3::Z), tris, "{name}");
+            let reference: Vec<[u32; 3]> = crate::reference::faces::triangulate(pts, DVec3::Z)
+                .iter()
+                .map(|t| t.map(|i| i as u32))
+                .collect();
+            assert_eq!(reference, tris, "{name}");
+        }
     }
 
     #[test]

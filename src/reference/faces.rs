@@ -62,8 +62,27 @@ fn in_or_on(p: DVec3, a: DVec3, b: DVec3, c: DVec3, n: DVec3) -> bool {
     turn(a, b, p, n) >= 0.0 && turn(b, c, p, n) >= 0.0 && turn(c, a, p, n) >= 0.0
 }
 
+/// Whether vertex `p` (ring neighbours `q`) stops triangle `t` being cut:
+/// elsewhere, when in or on it; at one of its corners (the polygon touching
+/// itself there), when an edge of `p` leaves that corner strictly into the
+/// triangle's angle.
+fn stops(p: DVec3, q: [DVec3; 2], t: [DVec3; 3], n: DVec3) -> bool {
+    let [a, b, c] = t;
+    if ![a, b, c].contains(&p) {
+        return in_or_on(p, a, b, c, n);
+    }
+    let inside = |x: DVec3, y: DVec3, r: DVec3| turn(x, y, r, n) > 0.0;
+    q.iter().any(|&r| {
+        (p == a && inside(a, b, r) && inside(c, a, r))
+            || (p == b && inside(a, b, r) && inside(b, c, r))
+            || (p == c && inside(b, c, r) && inside(c, a, r))
+    })
+}
+
 /// SCENE.md "Normals": the fan `(0, k, k+1)` when every fan triangle turns
-/// the polygon's way strictly and no other vertex is in or on one of them;
+/// the polygon's way strictly and no other vertex is in or on one of them
+/// (a vertex at one of its corners' positions, where the polygon touches
+/// itself, is not another);
 /// otherwise ear clipping in the plane of `n`, cutting each time the first
 /// ear in vertex order (with no ear: the first convex corner, else the
 /// first corner).
@@ -74,7 +93,10 @@ pub fn triangulate(pts: &[DVec3], n: DVec3) -> Vec<[usize; 3]> {
         turn(a, b, c, n) > 0.0
             && (0..count)
                 .filter(|&j| j != 0 && j != k && j != k + 1)
-                .all(|j| !in_or_on(pts[j], a, b, c, n))
+                .all(|j| {
+                    let q = [pts[(j + count - 1) % count], pts[(j + 1) % count]];
+                    !stops(pts[j], q, [a, b, c], n)
+                })
     });
     if fan_ok {
         return (1..count - 1).map(|k| [0, k, k + 1]).collect();
@@ -91,13 +113,19 @@ pub fn triangulate(pts: &[DVec3], n: DVec3) -> Vec<[usize; 3]> {
         let ear = |i: usize| {
             let [a, b, c] = corner(i);
             convex(i)
-                && left
-                    .iter()
-                    .filter(|&&j| j != a && j != b && j != c)
-                    .all(|&j| !in_or_on(pts[j], pts[a], pts[b], pts[c], n))
+                && (0..m).filter(|&k| ![a, b, c].contains(&left[k])).all(|k| {
+                    let q = [pts[left[(k + m - 1) % m]], pts[left[(k + 1) % m]]];
+                    !stops(pts[left[k]], q, [a, b, c].map(|j| pts[j]), n)
+                })
+        };
+        // A spike out and back (the polygon touching itself) first.
+        let spike = |i: usize| {
+            let [a, _, c] = corner(i);
+            pts[a] == pts[c]
         };
         let cut = (0..m)
-            .find(|&i| ear(i))
+            .find(|&i| spike(i))
+            .or_else(|| (0..m).find(|&i| ear(i)))
             .or_else(|| (0..m).find(|&i| convex(i)))
             .unwrap_or(0);
         out.push(corner(cut));
