@@ -407,6 +407,16 @@ fn write_and_say(
 ) -> Result<(), Error> {
     crate::output::write_png(frame, output)?;
     let shown = std::fs::canonicalize(output).unwrap_or_else(|_| output.to_path_buf());
+    if let Some(ext) = output
+        .extension()
+        .filter(|e| !e.eq_ignore_ascii_case("png"))
+    {
+        eprintln!(
+            "warning: {} holds PNG data whatever its name says (`.{}`): scanline writes PNG only",
+            shown.display(),
+            ext.to_string_lossy()
+        );
+    }
     let s = &loaded.scene;
     eprintln!(
         "wrote {} ({}x{}, {}, {} samples{what}, {:.1} ms)",

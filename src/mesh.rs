@@ -74,7 +74,8 @@ impl Mesh {
         )
     }
 
-    /// Loads an OBJ file and the MTL files it names. `fallback` is the
+    /// Loads an OBJ file and the MTL files it names (UTF-8, or UTF-16 with
+    /// a byte-order mark, as some Windows tools save them). `fallback` is the
     /// model's material from the scene.
     pub fn load(path: &Path, fallback: &Material) -> Result<Mesh> {
         Mesh::load_noting(path, fallback, &mut Vec::new())
@@ -83,12 +84,12 @@ impl Mesh {
     /// [`Mesh::load`], adding to `read` each MTL file it reads.
     pub fn load_noting(path: &Path, fallback: &Material, read: &mut Vec<PathBuf>) -> Result<Mesh> {
         let bytes = crate::error::read_input(path).map_err(|e| Error::io(path, &e))?;
-        let text = String::from_utf8_lossy(&bytes);
+        let text = text_of(&bytes);
         let base = path.parent().unwrap_or(Path::new(""));
         Mesh::parse(&text, path, fallback, &mut |name: &str| {
             let p = base.join(name);
             let text = crate::error::read_input(&p)
-                .map(|b| String::from_utf8_lossy(&b).into_owned())
+                .map(|b| text_of(&b).into_owned())
                 .map_err(|e| format!("{}: {e}", p.display()))?;
             read.push(p);
             Ok(text)
@@ -124,7 +125,7 @@ impl Mesh {
         let mut current_material = 0u32;
         // Positive indices may refer forward (some exporters do); they are
         // checked once the whole file is read, against these lines.
-        let mut index_checks: Vec<(usize, u32, u32)> = Vec::new();
+        let mut index_checks: Vec<(usize, u32, u32, u32)> = Vec::new();
 
         // A UTF-8 byte-order mark some editors write is not a keyword.
         let text = text.strip_prefix('\u{feff}').unwrap_or(text);
@@ -200,13 +201,14 @@ impl Mesh {
                     let first = u32::try_from(mesh.corners.len())
                         .map_err(|_| err(line_no, "too many polygon corners".into()))?;
                     for word in words {
-                        let corner =
+                        let (corner, texture) =
                             parse_corner(word, mesh.positions.len(), texcoords, mesh.normals.len())
                                 .map_err(|m| err(line_no, m))?;
                         index_checks.push((
                             line_no,
                             corner.position,
                             corner.normal.unwrap_or(u32::MAX),
+                            texture.unwrap_or(u32::MAX),
                         ));
                         mesh.corners.push(corner);
                     }
@@ -263,8 +265,8 @@ impl Mesh {
         }
 
         // Check every index against the whole file.
-        let (np, nn) = (mesh.positions.len(), mesh.normals.len());
-        for &(line, p, n) in &index_checks {
+        let (np, nn, nt) = (mesh.positions.len(), mesh.normals.len(), texcoords);
+        for &(line, p, n, t) in &index_checks {
             if p as usize >= np {
                 return Err(err(
                     line,
@@ -280,6 +282,15 @@ impl Mesh {
                     format!(
                         "normal index {} is out of range (the file has {nn} normals)",
                         u64::from(n) + 1
+                    ),
+                ));
+            }
+            if t != u32::MAX && t as usize >= nt {
+                return Err(err(
+                    line,
+                    format!(
+                        "texture index {} is out of range (the file has {nt} texture coordinates)",
+                        u64::from(t) + 1
                     ),
                 ));
             }
@@ -316,9 +327,19 @@ impl Mesh {
                     1
                 })
             {
-                match read_mtl(candidate) {
-                    Ok(mtl_text) => {
-                        let mtl_path = path.parent().unwrap_or(Path::new("")).join(candidate);
+                // A library named with Windows separators (`sub\m.mtl`, as
+                // files exported there are) is also looked for with `/`.
+                let forward = candidate.replace('\\', "/");
+                let read = read_mtl(candidate).map(|t| (t, candidate)).or_else(|e| {
+                    if forward == *candidate {
+                        Err(e)
+                    } else {
+                        read_mtl(&forward).map(|t| (t, &forward)).map_err(|_| e)
+                    }
+                });
+                match read {
+                    Ok((mtl_text, found)) => {
+                        let mtl_path = path.parent().unwrap_or(Path::new("")).join(found);
                         parse_mtl(&mtl_text, &mtl_path, &mut library, &mut mesh.warnings)?;
                         loaded = true;
                         if candidate == name {
@@ -455,13 +476,15 @@ fn resolve_index(text: &str, count: usize, what: &str) -> std::result::Result<u3
     u32::try_from(resolved).map_err(|_| format!("{what} index {i} is out of range"))
 }
 
-/// Parses `v`, `v/vt`, `v//vn` or `v/vt/vn`.
+/// Parses `v`, `v/vt`, `v//vn` or `v/vt/vn`, with the texture index (which
+/// nothing reads, but which must name a `vt` of the file, as a position or
+/// normal index must name a `v` or `vn`: forward too).
 fn parse_corner(
     word: &str,
     np: usize,
     nt: usize,
     nn: usize,
-) -> std::result::Result<Corner, String> {
+) -> std::result::Result<(Corner, Option<u32>), String> {
     let mut parts = word.split('/');
     let v = parts.next().unwrap_or("");
     let vt = parts.next();
@@ -472,20 +495,15 @@ fn parse_corner(
         ));
     }
     let position = resolve_index(v, np, "vertex")?;
-    if let Some(t) = vt.filter(|t| !t.is_empty()) {
-        let t = resolve_index(t, nt, "texture")?;
-        if t as usize >= nt {
-            return Err(format!(
-                "texture index {} is out of range (the file has {nt} so far)",
-                u64::from(t) + 1
-            ));
-        }
-    }
+    let texture = match vt.filter(|t| !t.is_empty()) {
+        Some(t) => Some(resolve_index(t, nt, "texture")?),
+        None => None,
+    };
     let normal = match vn.filter(|n| !n.is_empty()) {
         Some(n) => Some(resolve_index(n, nn, "normal")?),
         None => None,
     };
-    Ok(Corner { position, normal })
+    Ok((Corner { position, normal }, texture))
 }
 
 /// What one `newmtl` defines (only the keys the lighting uses).
@@ -618,6 +636,31 @@ fn parse_mtl(
         }
     }
     Ok(())
+}
+
+/// A file's text: UTF-16 (little or big endian) when it opens with that
+/// byte-order mark, else UTF-8; bytes that are neither become U+FFFD (and
+/// then an error naming the line, where they matter).
+fn text_of(bytes: &[u8]) -> std::borrow::Cow<'_, str> {
+    let utf16 = |be: bool| {
+        let units: Vec<u16> = bytes[2..]
+            .chunks(2)
+            .map(|c| {
+                let pair = [c[0], c.get(1).copied().unwrap_or(0)];
+                if be {
+                    u16::from_be_bytes(pair)
+                } else {
+                    u16::from_le_bytes(pair)
+                }
+            })
+            .collect();
+        std::borrow::Cow::Owned(String::from_utf16_lossy(&units))
+    };
+    match bytes {
+        [0xFF, 0xFE, ..] => utf16(false),
+        [0xFE, 0xFF, ..] => utf16(true),
+        _ => String::from_utf8_lossy(bytes),
+    }
 }
 
 #[cfg(test)]
@@ -868,10 +911,63 @@ mod tests {
         assert_eq!(m.materials[1].kd, Vec3::X);
     }
 
+    /// A file saved as UTF-16 (either byte order, with its mark) reads as
+    /// its text.
+    #[test]
+    fn utf16_text_with_a_byte_order_mark_is_read() {
+        let text = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
+        let units: Vec<u16> = text.encode_utf16().collect();
+        let le: Vec<u8> = [0xFF, 0xFE]
+            .into_iter()
+            .chain(units.iter().flat_map(|u| u.to_le_bytes()))
+            .collect();
+        let be: Vec<u8> = [0xFE, 0xFF]
+            .into_iter()
+            .chain(units.iter().flat_map(|u| u.to_be_bytes()))
+            .collect();
+        assert_eq!(text_of(&le), text);
+        assert_eq!(text_of(&be), text);
+        assert_eq!(text_of(text.as_bytes()), text);
+        // An odd trailing byte is not lost silently: it becomes a unit.
+        assert_eq!(text_of(&[0xFF, 0xFE, b'v']), "v");
+    }
+
+    /// `mtllib sub\\m.mtl` (written on Windows) finds `sub/m.mtl`.
+    #[test]
+    fn a_material_library_named_with_backslashes_is_found_with_slashes() {
+        let obj = "mtllib sub\\m.mtl\nusemtl red\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
+        let mut asked = Vec::new();
+        let m = Mesh::parse(
+            obj,
+            Path::new("m.obj"),
+            &Material::MODEL_DEFAULT,
+            &mut |name| {
+                asked.push(name.to_string());
+                if name == "sub/m.mtl" {
+                    Ok("newmtl red\nKa 0 0 0\nKd 1 0 0\nKs 0 0 0\nNs 1\n".into())
+                } else {
+                    Err("no such file".into())
+                }
+            },
+        )
+        .unwrap();
+        assert_eq!(asked, ["sub\\m.mtl", "sub/m.mtl"]);
+        assert_eq!(m.materials[1].kd, Vec3::X);
+        assert!(m.warnings.is_empty(), "{:?}", m.warnings);
+    }
+
     #[test]
     fn forward_references_are_allowed_when_the_vertex_exists() {
         let m = parse("f 1 2 3\nv 0 0 0\nv 1 0 0\nv 0 1 0\n").unwrap();
         assert_eq!(m.polygons.len(), 1);
+        // Texture and normal indices as well, as positions are.
+        let m = parse("f 1/1/1 2/1/1 3/2/1\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvn 0 0 1\n")
+            .unwrap();
+        assert_eq!(m.polygons.len(), 1);
+        assert_eq!(
+            err("f 1/3 2/1 3/1\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\n"),
+            "m.obj: line 1: texture index 3 is out of range (the file has 2 texture coordinates)"
+        );
     }
 
     #[test]
