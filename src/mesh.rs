@@ -533,10 +533,19 @@ fn parse_mtl(
         };
         if keyword == "newmtl" {
             let name = content.trim_start()[keyword.len()..].trim().to_string();
-            library.entry(name.clone()).or_insert_with(|| MtlEntry {
+            // A name defined again replaces its first definition whole (as
+            // tobj and most loaders do), with a warning.
+            let fresh = MtlEntry {
                 path: path.to_path_buf(),
                 ..MtlEntry::default()
-            });
+            };
+            if let Some(old) = library.insert(name.clone(), fresh) {
+                warnings.push(Warning(format!(
+                    "{}: line {line}: material `{name}` is defined again (first in {}); this definition replaces it",
+                    path.display(),
+                    old.path.display()
+                )));
+            }
             current = Some(name);
             continue;
         }
@@ -909,6 +918,25 @@ mod tests {
         .unwrap();
         assert_eq!(asked, vec!["a b.mtl".to_string()]);
         assert_eq!(m.materials[1].kd, Vec3::X);
+    }
+
+    /// A material defined twice takes its second definition whole, with a
+    /// warning naming the line.
+    #[test]
+    fn a_material_defined_again_replaces_the_first_with_a_warning() {
+        let obj = "mtllib a.mtl\nusemtl red\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
+        let mtl = "newmtl red\nKa 0 0 0\nKd 1 0 0\nKs 0 0 0\nNs 5\nnewmtl red\nKd 0 1 0\n";
+        let m = parse_with(obj, Some(mtl)).unwrap();
+        assert_eq!(m.materials[1].kd, Vec3::Y);
+        // Its other keys are the model's, not the first definition's.
+        assert_eq!(m.materials[1].shininess, Material::MODEL_DEFAULT.shininess);
+        assert!(
+            m.warnings
+                .iter()
+                .any(|w| w.0.contains("line 6: material `red` is defined again")),
+            "{:?}",
+            m.warnings
+        );
     }
 
     /// A file saved as UTF-16 (either byte order, with its mark) reads as
