@@ -690,6 +690,26 @@ mod tests {
         parse_with(obj, None)
     }
 
+    /// Parses `obj` with `mtl` giving each MTL file's text by name; also
+    /// the names asked for, in order.
+    fn parse_asking(
+        obj: &str,
+        mtl: impl Fn(&str) -> std::result::Result<String, String>,
+    ) -> (Mesh, Vec<String>) {
+        let mut asked = Vec::new();
+        let m = Mesh::parse(
+            obj,
+            Path::new("m.obj"),
+            &Material::MODEL_DEFAULT,
+            &mut |name| {
+                asked.push(name.to_string());
+                mtl(name)
+            },
+        )
+        .unwrap();
+        (m, asked)
+    }
+
     fn err(obj: &str) -> String {
         parse(obj).err().map(|e| e.to_string()).unwrap_or_default()
     }
@@ -905,17 +925,7 @@ mod tests {
     #[test]
     fn quoted_material_library_names_are_unquoted() {
         let obj = "mtllib \"a b.mtl\"\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl red\nf 1 2 3\n";
-        let mut asked = Vec::new();
-        let m = Mesh::parse(
-            obj,
-            Path::new("m.obj"),
-            &Material::MODEL_DEFAULT,
-            &mut |name| {
-                asked.push(name.to_string());
-                Ok("newmtl red\nKd 1 0 0\n".to_string())
-            },
-        )
-        .unwrap();
+        let (m, asked) = parse_asking(obj, |_| Ok("newmtl red\nKd 1 0 0\n".to_string()));
         assert_eq!(asked, vec!["a b.mtl".to_string()]);
         assert_eq!(m.materials[1].kd, Vec3::X);
     }
@@ -964,21 +974,13 @@ mod tests {
     #[test]
     fn a_material_library_named_with_backslashes_is_found_with_slashes() {
         let obj = "mtllib sub\\m.mtl\nusemtl red\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
-        let mut asked = Vec::new();
-        let m = Mesh::parse(
-            obj,
-            Path::new("m.obj"),
-            &Material::MODEL_DEFAULT,
-            &mut |name| {
-                asked.push(name.to_string());
-                if name == "sub/m.mtl" {
-                    Ok("newmtl red\nKa 0 0 0\nKd 1 0 0\nKs 0 0 0\nNs 1\n".into())
-                } else {
-                    Err("no such file".into())
-                }
-            },
-        )
-        .unwrap();
+        let (m, asked) = parse_asking(obj, |name| {
+            if name == "sub/m.mtl" {
+                Ok("newmtl red\nKa 0 0 0\nKd 1 0 0\nKs 0 0 0\nNs 1\n".into())
+            } else {
+                Err("no such file".into())
+            }
+        });
         assert_eq!(asked, ["sub\\m.mtl", "sub/m.mtl"]);
         assert_eq!(m.materials[1].kd, Vec3::X);
         assert!(m.warnings.is_empty(), "{:?}", m.warnings);

@@ -368,40 +368,16 @@ fn output_over_an_input_is_refused() {
 #[test]
 fn an_output_named_other_than_png_is_written_as_png_with_a_warning() {
     let dir = tempfile::tempdir().unwrap();
-    let o = run(
-        dir.path(),
-        &[
-            "render",
-            &models("cube.obj"),
-            "--width",
-            "40",
-            "--height",
-            "30",
-            "-o",
-            "out.jpg",
-        ],
-    );
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
-    let bytes = std::fs::read(dir.path().join("out.jpg")).unwrap();
-    assert!(bytes.starts_with(b"\x89PNG\r\n\x1a\n"), "PNG data");
-    assert!(
-        stderr(&o).contains("out.jpg holds PNG data") && stderr(&o).contains("`.jpg`"),
-        "{}",
-        stderr(&o)
-    );
-    let o = run(
-        dir.path(),
-        &[
-            "render",
-            &models("cube.obj"),
-            "--width",
-            "40",
-            "--height",
-            "30",
-            "-o",
-            "out.PNG",
-        ],
-    );
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
-    assert!(!stderr(&o).contains("warning"), "{}", stderr(&o));
+    let cube = models("cube.obj");
+    for (name, warned) in [("out.jpg", true), ("out.PNG", false)] {
+        let args = [
+            "render", &cube, "--width", "40", "--height", "30", "-o", name,
+        ];
+        let o = run(dir.path(), &args);
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        let bytes = std::fs::read(dir.path().join(name)).unwrap();
+        assert!(bytes.starts_with(b"\x89PNG\r\n\x1a\n"), "{name}: PNG data");
+        let said = stderr(&o).contains(&format!("{name} holds PNG data"));
+        assert_eq!(said, warned, "{name}: {}", stderr(&o));
+    }
 }

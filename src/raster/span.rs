@@ -581,6 +581,59 @@ pub enum Coverage {
     Spans,
 }
 
+/// The payload a sample takes when it wins: `payload` if known, else (the
+/// first time) what `lazy` gives at `(px, py)`, then kept.
+#[inline(always)]
+fn payload_at(
+    payload: &mut Option<u32>,
+    lazy: &mut Option<&mut dyn FnMut(f32, f32) -> u32>,
+    id: u32,
+    px: f32,
+    py: f32,
+) -> u32 {
+    match (*payload, lazy.as_mut()) {
+        (Some(p), _) => p,
+        (None, Some(f)) => {
+            let v = f(px, py);
+            *payload = Some(v);
+            v
+        }
+        (None, None) => id,
+    }
+}
+
+/// A tiny setup's covered samples in a band of `len` samples from sample
+/// row `row0`, `cols` a row: `(band index, column, row)`. A sample in a row
+/// above the band has a negative index, one below it an index past the
+/// band's end (its column is in the grid): both are skipped.
+#[inline(always)]
+fn tiny_samples(
+    setup: &Setup,
+    row0: i64,
+    cols: i64,
+    len: usize,
+) -> impl Iterator<Item = (usize, i64, i64)> {
+    let (c0, r0) = (i64::from(setup.cols.0), i64::from(setup.rows.0));
+    let shift = setup.tiny_shift();
+    let base = (r0 - row0) * cols + c0;
+    let mut mask = setup.cover;
+    std::iter::from_fn(move || {
+        while mask != 0 {
+            let k = mask.trailing_zeros();
+            mask &= mask - 1;
+            let (r, c) = (i64::from(k >> shift), i64::from(k & ((1 << shift) - 1)));
+            let o = base + r * cols + c;
+            // One unsigned comparison for both ends.
+            #[allow(clippy::cast_sign_loss)]
+            if (o as u64) < len as u64 {
+                #[allow(clippy::cast_possible_truncation)]
+                return Some((o as usize, c0 + c, r0 + r));
+            }
+        }
+        None
+    })
+}
+
 impl Band {
     /// The band's sample rows that `setup` can cover.
     #[inline(always)]
@@ -869,15 +922,7 @@ impl Band {
             tested += 1;
             if z > *d {
                 *d = z;
-                *i = match (payload, lazy.as_mut()) {
-                    (Some(p), _) => p,
-                    (None, Some(f)) => {
-                        let v = f(px, py);
-                        payload = Some(v);
-                        v
-                    }
-                    (None, None) => id,
-                };
+                *i = payload_at(&mut payload, &mut lazy, id, px, py);
                 written += 1;
             }
         }
@@ -1053,26 +1098,9 @@ impl Band {
         // `!(bound < d)`, not `d <= bound`: a NaN bound is never behind.
         let behind = |d: f32| bound < f64::from(d);
         if setup.cover != 0 {
-            // A tiny triangle's own samples, indexed as `draw_tiny` does:
-            // a sample in a row above the band has a negative index, one
-            // below it an index past the band's end; both are skipped.
-            let shift = setup.tiny_shift();
-            let base = (i64::from(setup.rows.0) - self.row0) * self.cols + c0;
-            let mut mask = setup.cover;
-            while mask != 0 {
-                let k = mask.trailing_zeros();
-                mask &= mask - 1;
-                let (r, c) = (i64::from(k >> shift), i64::from(k & ((1 << shift) - 1)));
-                let Ok(o) = usize::try_from(base + r * self.cols + c) else {
-                    continue;
-                };
-                if let Some(&d) = self.depth.get(o) {
-                    if !behind(d) {
-                        return false;
-                    }
-                }
-            }
-            true
+            // A tiny triangle's own samples.
+            tiny_samples(setup, self.row0, self.cols, self.depth.len())
+                .all(|(o, _, _)| behind(self.depth[o]))
         } else {
             let width = usize::try_from(self.cols).unwrap_or(0);
             let (Ok(lo), Ok(hi)) = (usize::try_from(c0), usize::try_from(c1)) else {
@@ -1115,23 +1143,8 @@ impl Band {
                 .is_some_and(|&d| plane.at_row(row, px) >= d)
         };
         if setup.cover != 0 {
-            // A tiny triangle's own samples, indexed as `draw_tiny` does.
-            let (c0, r0) = (i64::from(setup.cols.0), i64::from(setup.rows.0));
-            let shift = setup.tiny_shift();
-            let base = (r0 - self.row0) * self.cols + c0;
-            let mut mask = setup.cover;
-            while mask != 0 {
-                let k = mask.trailing_zeros();
-                mask &= mask - 1;
-                let (r, c) = (i64::from(k >> shift), i64::from(k & ((1 << shift) - 1)));
-                let Ok(o) = usize::try_from(base + r * self.cols + c) else {
-                    continue;
-                };
-                if reaches(o, grid.coord(c0 + c), plane.row(grid.coord(r0 + r))) {
-                    return true;
-                }
-            }
-            return false;
+            return tiny_samples(setup, self.row0, self.cols, self.depth.len())
+                .any(|(o, c, r)| reaches(o, grid.coord(c), plane.row(grid.coord(r))));
         }
         let edges = setup.edges();
         let width = usize::try_from(self.cols).unwrap_or(0);
@@ -1180,15 +1193,7 @@ impl Band {
                 stats.tested += 1;
                 if z > *d {
                     *d = z;
-                    *i = match (payload, lazy.as_mut()) {
-                        (Some(p), _) => p,
-                        (None, Some(f)) => {
-                            let v = f(px, py);
-                            payload = Some(v);
-                            v
-                        }
-                        (None, None) => id,
-                    };
+                    *i = payload_at(&mut payload, &mut lazy, id, px, py);
                     stats.written += 1;
                 } else if z == *d {
                     tie = true;
@@ -1612,15 +1617,19 @@ mod tests {
         assert!(b.id.iter().all(|&i| i == packed));
     }
 
-    #[test]
-    fn small_triangle_paths_equal_spans() {
-        let mut seed = 99u64;
-        let mut rnd = |scale: f64| {
+    /// Uniform numbers in `[0, scale)` from a fixed seed (a 64-bit LCG).
+    fn uniform(mut seed: u64) -> impl FnMut(f64) -> f64 {
+        move |scale: f64| {
             seed = seed
                 .wrapping_mul(6364136223846793005)
                 .wrapping_add(1442695040888963407);
             ((seed >> 11) as f64 / (1u64 << 53) as f64) * scale
-        };
+        }
+    }
+
+    #[test]
+    fn small_triangle_paths_equal_spans() {
+        let mut rnd = uniform(99);
         for samples in [1u32, 2] {
             let grid = Grid::new(40, 24, samples);
             for n in 0..3000 {
@@ -1661,13 +1670,7 @@ mod tests {
     /// twice.
     #[test]
     fn behind_triangles_store_nothing_and_checked_draws_equal_draws() {
-        let mut seed = 7u64;
-        let mut rnd = |scale: f64| {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((seed >> 11) as f64 / (1u64 << 53) as f64) * scale
-        };
+        let mut rnd = uniform(7);
         let (mut behind, mut drawn, mut ties, mut shown) = (0, 0, 0, 0);
         for samples in [1u32, 2] {
             let grid = Grid::new(40, 24, samples);
