@@ -545,6 +545,11 @@ struct Scratch {
     /// (each model's from its [`ModelFrame::light_base`]; a model rejected
     /// whole keeps stale ones, never read).
     vertex_light: Vec<[f32; ATTRS]>,
+    /// The world whose back faces tied a depth when drawn last
+    /// ([`Options::hide_backs`]), by its models' and triangles' counts:
+    /// double-sided geometry ties in every frame, so its frames are drawn
+    /// in order at once rather than twice.
+    backs_tie: Option<(usize, usize)>,
 }
 
 impl Renderer {
@@ -638,6 +643,21 @@ fn render_inner(
     scratch: &mut Scratch,
     frame: &mut Frame,
 ) -> (Stats, Vec<Surface>) {
+    let world_key = (
+        world.models.len(),
+        world
+            .models
+            .iter()
+            .map(|m| m.triangles.len())
+            .sum::<usize>(),
+    );
+    if options.hide_backs && scratch.backs_tie == Some(world_key) {
+        let in_order = Options {
+            hide_backs: false,
+            ..*options
+        };
+        return render_inner(scene, world, &in_order, want_surfaces, scratch, frame);
+    }
     let grid = Grid::new(scene.width, scene.height, scene.samples);
     let clip_from_world = transform::clip_from_world(&scene.camera, scene.width, scene.height);
     let terms = if options.skip_terms {
@@ -780,6 +800,9 @@ fn render_inner(
     // the frame is drawn again in order, or without culling.
     let tie = pass.tie.load(Ordering::Relaxed);
     let culled_shows = pass.culled_shows.load(Ordering::Relaxed);
+    if tie {
+        scratch.backs_tie = Some(world_key);
+    }
     if tie || culled_shows {
         let again = Options {
             hide_backs: options.hide_backs && !tie,

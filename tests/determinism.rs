@@ -307,6 +307,14 @@ fn back_faces_drawn_last_keep_ties_and_show_insides() {
         let (fast, _) = scanline::render::render_world(&loaded.scene, &world, &Options::default());
         let (plain, _) = scanline::render::render_world(&loaded.scene, &world, &in_order);
         assert!(fast == plain, "{faces}: a tie changed");
+        // A renderer that saw the tie draws this world's later frames in
+        // order at once: the same bytes, nothing hidden.
+        let mut renderer = scanline::render::Renderer::new(1);
+        for k in 0..3 {
+            let (again, stats) = renderer.render(&loaded.scene, &world, &Options::default());
+            assert!(again == plain, "{faces}: frame {k}");
+            assert_eq!(stats.hidden, 0, "{faces}: frame {k}");
+        }
         let centre = (15 * 40 + 20) * 3;
         let [r, g] = [fast.rgb[centre], fast.rgb[centre + 1]];
         assert!(

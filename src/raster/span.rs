@@ -1038,7 +1038,9 @@ impl Band {
             };
             let mut chunks = row.chunks_exact(TILE);
             let mut lanes = self.tile_lanes.iter_mut();
-            for (lane, c) in (&mut lanes).zip(&mut chunks) {
+            // The chunks first: `zip` then stops without taking the lane
+            // of a partial last tile.
+            for (c, lane) in (&mut chunks).zip(&mut lanes) {
                 let v = f32x8::new([c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7]]);
                 *lane = lane.fast_min(v);
             }
@@ -1663,6 +1665,57 @@ mod tests {
         }
     }
 
+    /// `make_tiles` gives each tile the least depth of its touched samples
+    /// (`+inf` where it has none), for bands whose width and height are not
+    /// whole tiles and touched rectangles that cut tiles.
+    #[test]
+    fn tiles_hold_the_least_depth_of_their_touched_samples() {
+        let mut rnd = uniform(3);
+        for case in 0..300 {
+            let (cols, rows) = (1 + (rnd(40.0) as i64), 1 + (rnd(20.0) as i64));
+            let mut band = Band::default();
+            band.reset(0, rows, cols, false, NONE);
+            for d in &mut band.depth {
+                *d = rnd(1.0) as f32;
+            }
+            let (w, h) = (cols as usize, rows as usize);
+            let c0 = rnd(w as f64) as usize;
+            let c1 = c0 + 1 + rnd((w - c0) as f64) as usize;
+            let r0 = rnd(h as f64) as usize;
+            let r1 = r0 + 1 + rnd((h - r0) as f64) as usize;
+            band.touched = Touched {
+                cols: (c0, c1.min(w)),
+                rows: (r0, r1.min(h)),
+            };
+            band.make_tiles();
+            let per_row = w.div_ceil(TILE);
+            for (t, &least) in band.tile_least.iter().enumerate() {
+                let (tr, tc) = (t / per_row, t % per_row);
+                let mut want = f32::INFINITY;
+                for r in (tr * TILE..(tr + 1) * TILE).filter(|r| (r0..r1.min(h)).contains(r)) {
+                    for c in (tc * TILE..((tc + 1) * TILE).min(w))
+                        .filter(|c| (c0..c1.min(w)).contains(c))
+                    {
+                        want = want.min(band.depth[r * w + c]);
+                    }
+                }
+                // Whole tiles over the touched columns may take untouched
+                // samples too: never more than the touched ones' least.
+                assert!(least <= want, "case {case}, tile {t}: {least} > {want}");
+                if want == f32::INFINITY {
+                    continue;
+                }
+                let mut all = f32::INFINITY;
+                for r in (tr * TILE..(tr + 1) * TILE).filter(|r| (r0..r1.min(h)).contains(r)) {
+                    for c in tc * TILE..((tc + 1) * TILE).min(w) {
+                        all = all.min(band.depth[r * w + c]);
+                    }
+                }
+                assert_eq!(least, all, "case {case}, tile {t}");
+            }
+        }
+    }
+
     /// [`Band::is_behind`] is sound (a triangle it calls behind stores
     /// nothing when drawn, in a band that cuts it too), not vacuous (it
     /// says yes for many), and [`Band::draw_checking_ties`] draws exactly
@@ -1673,7 +1726,8 @@ mod tests {
         let mut rnd = uniform(7);
         let (mut behind, mut drawn, mut ties, mut shown) = (0, 0, 0, 0);
         for samples in [1u32, 2] {
-            let grid = Grid::new(40, 24, samples);
+            // 43 columns: the last tile of a row is partial.
+            let grid = Grid::new(43, 24, samples);
             let s = i64::from(samples);
             for n in 0..4000 {
                 let mut tri = |size: f64, near: f64, depth: f64, tag: u32| {
