@@ -546,10 +546,12 @@ struct Scratch {
     /// whole keeps stale ones, never read).
     vertex_light: Vec<[f32; ATTRS]>,
     /// The world whose back faces tied a depth when drawn last
-    /// ([`Options::hide_backs`]), by its models' and triangles' counts:
-    /// double-sided geometry ties in every frame, so its frames are drawn
-    /// in order at once rather than twice.
-    backs_tie: Option<(usize, usize)>,
+    /// ([`Options::hide_backs`]), by its models' and triangles' counts, and
+    /// how many frames since: double-sided geometry ties in every frame, so
+    /// that world's next frames are drawn in order at once rather than
+    /// twice, until `TIE_FRAMES` have passed (a tie at one view, say a
+    /// vertex on a sample centre, does not switch it off for good).
+    backs_tie: Option<((usize, usize), u32)>,
 }
 
 impl Renderer {
@@ -635,6 +637,10 @@ impl Renderer {
     }
 }
 
+/// How many frames of a world whose back faces tied are drawn in order
+/// before [`Options::hide_backs`] is tried on it again.
+const TIE_FRAMES: u32 = 32;
+
 fn render_inner(
     scene: &Scene,
     world: &World,
@@ -651,7 +657,18 @@ fn render_inner(
             .map(|m| m.triangles.len())
             .sum::<usize>(),
     );
-    if options.hide_backs && scratch.backs_tie == Some(world_key) {
+    let in_order_now = match scratch.backs_tie.as_mut() {
+        Some((key, frames)) if options.hide_backs && *key == world_key => {
+            *frames += 1;
+            *frames <= TIE_FRAMES
+        }
+        _ => false,
+    };
+    if options.hide_backs && !in_order_now && scratch.backs_tie.is_some_and(|t| t.0 == world_key) {
+        // Tried again after `TIE_FRAMES`.
+        scratch.backs_tie = None;
+    }
+    if in_order_now {
         let in_order = Options {
             hide_backs: false,
             ..*options
@@ -801,7 +818,7 @@ fn render_inner(
     let tie = pass.tie.load(Ordering::Relaxed);
     let culled_shows = pass.culled_shows.load(Ordering::Relaxed);
     if tie {
-        scratch.backs_tie = Some(world_key);
+        scratch.backs_tie = Some((world_key, 0));
     }
     if tie || culled_shows {
         let again = Options {

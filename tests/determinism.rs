@@ -308,9 +308,10 @@ fn back_faces_drawn_last_keep_ties_and_show_insides() {
         let (plain, _) = scanline::render::render_world(&loaded.scene, &world, &in_order);
         assert!(fast == plain, "{faces}: a tie changed");
         // A renderer that saw the tie draws this world's later frames in
-        // order at once: the same bytes, nothing hidden.
+        // order at once, trying the back faces last again after 32: the
+        // same bytes in every frame, nothing hidden.
         let mut renderer = scanline::render::Renderer::new(1);
-        for k in 0..3 {
+        for k in 0..70 {
             let (again, stats) = renderer.render(&loaded.scene, &world, &Options::default());
             assert!(again == plain, "{faces}: frame {k}");
             assert_eq!(stats.hidden, 0, "{faces}: frame {k}");
