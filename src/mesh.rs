@@ -267,32 +267,27 @@ impl Mesh {
         // Check every index against the whole file.
         let (np, nn, nt) = (mesh.positions.len(), mesh.normals.len(), texcoords);
         for &(line, p, n, t) in &index_checks {
-            if p as usize >= np {
-                return Err(err(
-                    line,
-                    format!(
-                        "vertex index {} is out of range (the file has {np} vertices)",
-                        u64::from(p) + 1
-                    ),
-                ));
-            }
-            if n != u32::MAX && n as usize >= nn {
-                return Err(err(
-                    line,
-                    format!(
-                        "normal index {} is out of range (the file has {nn} normals)",
-                        u64::from(n) + 1
-                    ),
-                ));
-            }
-            if t != u32::MAX && t as usize >= nt {
-                return Err(err(
-                    line,
-                    format!(
-                        "texture index {} is out of range (the file has {nt} texture coordinates)",
-                        u64::from(t) + 1
-                    ),
-                ));
+            // `u32::MAX`: no normal, no texture coordinate.
+            let checks = [
+                (Some(p), np, "vertex", "vertices"),
+                ((n != u32::MAX).then_some(n), nn, "normal", "normals"),
+                (
+                    (t != u32::MAX).then_some(t),
+                    nt,
+                    "texture",
+                    "texture coordinates",
+                ),
+            ];
+            for (index, count, what, things) in checks {
+                if let Some(i) = index.filter(|&i| i as usize >= count) {
+                    return Err(err(
+                        line,
+                        format!(
+                            "{what} index {} is out of range (the file has {count} {things})",
+                            u64::from(i) + 1
+                        ),
+                    ));
+                }
             }
         }
         if mesh.polygons.is_empty() {

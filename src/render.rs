@@ -1531,23 +1531,13 @@ impl<'a> ChunkJob<'a> {
         out.setups.clear();
         out.attrs.clear();
         out.draws.clear();
-        out.bins.resize_with(self.n_bands, Vec::new);
-        out.bins.truncate(self.n_bands);
-        for b in &mut out.bins {
-            b.clear();
-        }
+        empty_bins(&mut out.bins, self.n_bands);
         out.culled.clear();
-        out.culled_bins.resize_with(self.n_bands, Vec::new);
-        out.culled_bins.truncate(self.n_bands);
-        for b in &mut out.culled_bins {
-            b.clear();
-        }
-        let back_bands = if self.defer_backs { self.n_bands } else { 0 };
-        out.back_bins.resize_with(back_bands, Vec::new);
-        out.back_bins.truncate(back_bands);
-        for b in &mut out.back_bins {
-            b.clear();
-        }
+        empty_bins(&mut out.culled_bins, self.n_bands);
+        empty_bins(
+            &mut out.back_bins,
+            if self.defer_backs { self.n_bands } else { 0 },
+        );
         out.stats = Stats::default();
         let models = &self.ctx.world.models;
         // The models this range overlaps.
@@ -1804,6 +1794,15 @@ impl<'a> ChunkJob<'a> {
             st.faces_shaded += 1;
         }
         true
+    }
+}
+
+/// Makes `bins` `n` empty bins, keeping each bin's buffer.
+fn empty_bins(bins: &mut Vec<Vec<u32>>, n: usize) {
+    bins.resize_with(n, Vec::new);
+    bins.truncate(n);
+    for b in bins {
+        b.clear();
     }
 }
 

@@ -50,6 +50,24 @@ impl Plane {
     pub fn at(&self, px: f32, py: f32) -> f32 {
         self.at_row(self.row(py), px)
     }
+
+    /// An upper bound, in `f64`, on every value [`Plane::at`] computes in
+    /// the rectangle of `x` (first, last) by `y` (first, last): the largest
+    /// value of the plane's `f32` coefficients (taken exactly in `f64`) at
+    /// the rectangle's corners, plus `2^-18` of the sum of its three terms'
+    /// magnitudes there, far above the rounding of the `f32` evaluation
+    /// (three roundings of at most `2^-24` each, on terms no larger than
+    /// those magnitudes). NaN or `+inf` (never below a depth) for a plane
+    /// that is not finite.
+    pub fn bound_above(&self, x: (f32, f32), y: (f32, f32)) -> f64 {
+        let (v0, a, b) = (f64::from(self.v0), f64::from(self.a), f64::from(self.b));
+        let (x0, y0) = (f64::from(self.x0), f64::from(self.y0));
+        let (ta, tb) = (a * (f64::from(x.0) - x0), a * (f64::from(x.1) - x0));
+        let (sa, sb) = (b * (f64::from(y.0) - y0), b * (f64::from(y.1) - y0));
+        let most = v0 + ta.max(tb) + sa.max(sb);
+        let size = v0.abs() + ta.abs().max(tb.abs()) + sa.abs().max(sb.abs());
+        most + size * (1.0 / f64::from(1u32 << 18))
+    }
 }
 
 /// What every plane through one triangle's vertices shares: the canonical

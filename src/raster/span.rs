@@ -1070,33 +1070,19 @@ impl Band {
     /// the first time one is needed). Depths only grow as a frame is
     /// drawn, so a `true` stays true.
     ///
-    /// The bound is the largest value of the plane (its `f32` coefficients,
-    /// in `f64`) over the bounds' corners, plus `2^-18` of the sum of its
-    /// three terms' magnitudes: far above the rounding of the plane's
-    /// `f32` evaluation (three roundings of at most `2^-24` each, on terms
-    /// no larger than those magnitudes). A non-finite plane is never
-    /// behind.
+    /// The bound is [`Plane::bound_above`](super::plane::Plane::bound_above)
+    /// over the bounds' corners. A non-finite plane is never behind.
     pub fn is_behind(&mut self, grid: &Grid, setup: &Setup) -> bool {
         let rows = self.rows_of(setup);
         if rows.is_empty() {
             // It covers nothing in this band.
             return true;
         }
-        let p = setup.inv_w;
-        let (v0, a, b, x0, y0) = (
-            f64::from(p.v0),
-            f64::from(p.a),
-            f64::from(p.b),
-            f64::from(p.x0),
-            f64::from(p.y0),
-        );
-        let coord = |c: i64| f64::from(grid.coord(c));
         let (c0, c1) = (i64::from(setup.cols.0), i64::from(setup.cols.1));
-        let (ta, tb) = (a * (coord(c0) - x0), a * (coord(c1) - x0));
-        let (sa, sb) = (b * (coord(rows.start) - y0), b * (coord(rows.end - 1) - y0));
-        let most = v0 + ta.max(tb) + sa.max(sb);
-        let size = v0.abs() + ta.abs().max(tb.abs()) + sa.abs().max(sb.abs());
-        let bound = most + size * (1.0 / f64::from(1u32 << 18));
+        let bound = setup.inv_w.bound_above(
+            (grid.coord(c0), grid.coord(c1)),
+            (grid.coord(rows.start), grid.coord(rows.end - 1)),
+        );
         // `!(bound < d)`, not `d <= bound`: a NaN bound is never behind.
         let behind = |d: f32| bound < f64::from(d);
         if setup.cover != 0 {
@@ -1146,7 +1132,7 @@ impl Band {
         };
         if setup.cover != 0 {
             return tiny_samples(setup, self.row0, self.cols, self.depth.len())
-                .any(|(o, c, r)| reaches(o, grid.coord(c), plane.row(grid.coord(r))));
+                .any(|(o, c, r)| self.depth[o] <= plane.at(grid.coord(c), grid.coord(r)));
         }
         let edges = setup.edges();
         let width = usize::try_from(self.cols).unwrap_or(0);
