@@ -27,7 +27,7 @@ use crate::raster::plane::{Plane, PlaneBasis};
 use crate::raster::span::{
     prefetch_run_ahead, Band, BandStats, Coverage, Run, Shader, Touched, NONE,
 };
-use crate::raster::{setup, Grid, ScreenVertex, Setup};
+use crate::raster::{on_screen, setup, Grid, ScreenVertex, Setup};
 use crate::scene::{Cull, Material, Scene, Shading};
 use crate::sphere;
 use crate::transform;
@@ -1666,7 +1666,11 @@ impl<'a> ChunkJob<'a> {
             for (o, v) in projected.iter_mut().zip(&polygon) {
                 let sv = project(v.clip, volume);
                 let mut over_w = v.attrs.map(|a| f64::from(a) * sv.inv_w);
-                if position_overflowed(ctx.scene.shading, &v.attrs) {
+                // `P - eye` at a cut point from the f64 positions, not the
+                // f32 copies: cut between corners far apart (a wide floor
+                // cut by the near plane or the guard band), the f32 one
+                // carries the far corner's rounding into the picture.
+                if carries_position(ctx.scene.shading) {
                     position_over_w_in_f64(&mut over_w, v.from_eye, sv.inv_w);
                 }
                 *o = (sv, over_w);
@@ -1704,11 +1708,14 @@ impl<'a> ChunkJob<'a> {
         out: &mut Chunk,
         sv: &[ScreenVertex; 3],
         attrs: &[[f64; ATTRS]; 3],
-        back: bool,
+        s: &Setup,
     ) {
-        // The basis of `PlaneBasis::new` at the pixel positions, its vertex
-        // order found on the snapped integers (the same bits).
+        // The depth plane's basis (`PlaneBasis::new` at the pixel
+        // positions, its vertex order found on the snapped integers, the
+        // same bits; anchored on screen), made again here: returning it
+        // from the setup costs the flat loop, which has no other planes.
         let basis = PlaneBasis::from_snapped(sv.map(|t| t.x.0), sv.map(|t| t.y.0));
+        let back = s.back();
         // Gouraud with one side lit: the other side's planes are never
         // read (the shader reads the side the setup shows).
         let unread = if self.one_side && self.ctx.scene.shading == Shading::Gouraud {
@@ -1722,7 +1729,12 @@ impl<'a> ChunkJob<'a> {
         };
         // Every attribute's plane in f64 lanes (`PlaneBasis::planes`, the
         // bits of `plane` one at a time); the unread ones are left zero.
-        let mut planes = basis.planes(attrs);
+        // Anchored on screen where a vertex lies off it, as the depth plane.
+        let mut planes = if on_screen(sv, self.grid) {
+            basis.planes(attrs)
+        } else {
+            s.planes_off_screen(&basis, sv, self.grid, attrs)
+        };
         for plane in &mut planes[unread] {
             *plane = Plane::default();
         }
@@ -1764,7 +1776,7 @@ impl<'a> ChunkJob<'a> {
         let eager = self.eager_front && !s.back() && draw.slot < COLOUR_TAG;
         let local = u32::try_from(out.setups.len()).unwrap_or(u32::MAX);
         if self.n_attrs > 0 {
-            self.push_planes(out, &sv, &attrs_over_w(s.back(), &sv), s.back());
+            self.push_planes(out, &sv, &attrs_over_w(s.back(), &sv), &s);
         }
         if self.keep_draws {
             out.draws.push(draw);

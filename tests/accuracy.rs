@@ -495,3 +495,44 @@ fn teapot_at_640x480_with_4x4_samples() {
     let (_, failures) = compare("teapot 640x480 s=4", &scene, &world, &loaded.meshes);
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
+
+/// A floor far wider than the view under a model, and a wall 1e6 wide: the
+/// near plane and the guard band cut their triangles between corners
+/// thousands of units apart, and their planes' anchor vertices lie far off
+/// screen. Faceted and phong used to carry `P - eye` at a cut point in f32
+/// (the far corner's rounding, about 1e-7 of thousands of units, in a value
+/// of a few units) and evaluate each plane from an anchor up to the guard
+/// band away: the floor differed from the reference by one level at 0.5 %
+/// of pixels, the wall at 7 % (rule 3 wants 99.9 % exact). Cut points now
+/// take `P - eye` from the f64 positions, and planes are anchored on
+/// screen (`PlaneBasis::on_screen`).
+#[test]
+fn floors_and_walls_far_wider_than_the_view() {
+    let slab = |scale: Vec3, translate: Vec3| ModelSpec {
+        fit: false,
+        scale,
+        translate,
+        ..generated_spec("cube.obj")
+    };
+    let low = Camera {
+        eye: Vec3::new(0.3, 0.4, 3.0),
+        target: Vec3::new(0.0, 0.2, 0.0),
+        far: 1e7,
+        ..Camera::default()
+    };
+    let floor = scene_of(
+        &[
+            slab(Vec3::new(5000.0, 0.01, 5000.0), Vec3::new(0.0, -1.01, 0.0)),
+            generated_spec("torus.obj"),
+        ],
+        Vec::new(),
+    );
+    check_loaded("wide floor", &floor, &[("low", low)]);
+    let wall = scene_of(&[slab(Vec3::new(1e6, 1.0, 1.0), Vec3::ZERO)], Vec::new());
+    let near = Camera {
+        eye: Vec3::new(0.5, 0.7, 3.0),
+        target: Vec3::ZERO,
+        ..Camera::default()
+    };
+    check_loaded("wide wall", &wall, &[("near", near)]);
+}

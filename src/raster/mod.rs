@@ -97,6 +97,8 @@ pub struct Grid {
     pub rows: i64,
     /// `1 / samples`.
     pub inv_samples: f32,
+    /// The frame's width and height in 1/256 pixel.
+    pub subpx: (i64, i64),
 }
 
 impl Grid {
@@ -108,6 +110,7 @@ impl Grid {
             rows: i64::from(height) * i64::from(samples),
             #[allow(clippy::cast_precision_loss)]
             inv_samples: 1.0 / samples.max(1) as f32,
+            subpx: (i64::from(width) * SUBPX, i64::from(height) * SUBPX),
         }
     }
 
@@ -140,7 +143,7 @@ pub fn setup(v: &[ScreenVertex; 3], grid: &Grid, tag: u32) -> Option<Setup> {
     let (x1, x2, y1, y2) = (x[1], x[2], y[1], y[2]);
     x = [x[0], if back { x1 } else { x2 }, if back { x2 } else { x1 }];
     y = [y[0], if back { y1 } else { y2 }, if back { y2 } else { y1 }];
-    let (cols, rows, small) = bounds(x, y, grid)?;
+    let (cols, rows, small, whole) = bounds(x, y, grid)?;
     #[allow(clippy::cast_possible_truncation)]
     let mut st = Setup {
         // The bit budget (fixed.rs) keeps grid coordinates below 2^29.
@@ -161,17 +164,31 @@ pub fn setup(v: &[ScreenVertex; 3], grid: &Grid, tag: u32) -> Option<Setup> {
             return None;
         }
     }
-    st.inv_w =
-        PlaneBasis::from_snapped(v.map(|t| t.x.0), v.map(|t| t.y.0)).plane(v.map(|t| t.inv_w));
+    let basis = PlaneBasis::from_snapped(v.map(|t| t.x.0), v.map(|t| t.y.0));
+    let inv_w = v.map(|t| t.inv_w);
+    st.inv_w = if whole {
+        basis.plane(inv_w)
+    } else {
+        st.planes_off_screen(&basis, v, grid, &inv_w.map(|d| [d]))[0]
+    };
     Some(st)
 }
 
+/// Whether a grid holds every vertex (1/256 pixel): none lies off screen.
+#[inline]
+pub fn on_screen(v: &[ScreenVertex; 3], grid: &Grid) -> bool {
+    let (w, h) = grid.subpx;
+    v.iter()
+        .all(|t| (0..=w).contains(&t.x.0) & (0..=h).contains(&t.y.0))
+}
+
 /// The sample columns and rows a triangle's bounds hold, clipped to the
-/// grid, or `None` if either range is empty; and whether the triangle is
-/// [`Setup::is_small`] (from the same extremes).
+/// grid, or `None` if either range is empty; whether the triangle is
+/// [`Setup::is_small`], and whether every vertex is on screen
+/// ([`on_screen`]) (from the same extremes).
 #[inline]
 #[allow(clippy::cast_possible_truncation, clippy::type_complexity)]
-fn bounds(x: [i64; 3], y: [i64; 3], grid: &Grid) -> Option<((i32, i32), (i32, i32), bool)> {
+fn bounds(x: [i64; 3], y: [i64; 3], grid: &Grid) -> Option<((i32, i32), (i32, i32), bool, bool)> {
     // Sample centres sit at SUBPX * c + SUBPX / 2 in grid units.
     let half = SUBPX / 2;
     let xmin = x[0].min(x[1]).min(x[2]);
@@ -186,10 +203,58 @@ fn bounds(x: [i64; 3], y: [i64; 3], grid: &Grid) -> Option<((i32, i32), (i32, i3
         return None;
     }
     let small = xmax - xmin < SMALL && ymax - ymin < SMALL;
-    Some(((c0 as i32, c1 as i32), (r0 as i32, r1 as i32), small))
+    // In grid units the screen is `cols` (`rows`) samples of SUBPX.
+    let whole =
+        (xmin >= 0) & (ymin >= 0) & (xmax <= grid.cols * SUBPX) & (ymax <= grid.rows * SUBPX);
+    Some(((c0 as i32, c1 as i32), (r0 as i32, r1 as i32), small, whole))
 }
 
 impl Setup {
+    /// The planes of `values` (one array of `N` per vertex of `v`, the
+    /// vertices this setup was made of) on `basis` (theirs) when some
+    /// vertex lies off screen: anchored as [`PlaneBasis::planes`] anchors
+    /// them if the anchor vertex is on screen, else at the nearest point
+    /// of the centres of the setup's sample bounds
+    /// ([`PlaneBasis::plane_anchored`]). A clipped or wide triangle's
+    /// vertex can lie up to the guard band (65 536 pixels) off screen.
+    #[cold]
+    #[inline(never)]
+    pub fn planes_off_screen<const N: usize>(
+        &self,
+        basis: &PlaneBasis,
+        v: &[ScreenVertex; 3],
+        grid: &Grid,
+        values: &[[f64; N]; 3],
+    ) -> [Plane; N] {
+        let t = v[basis.first()];
+        #[allow(clippy::cast_precision_loss)]
+        let first = (t.x.0 as f64 / 256.0, t.y.0 as f64 / 256.0);
+        let (w, h) = grid.subpx;
+        let one = |k: usize| [values[0][k], values[1][k], values[2][k]];
+        // One at a time (the bits of `PlaneBasis::planes`, for any `N`).
+        let mut planes = [Plane::default(); N];
+        if (0..=w).contains(&t.x.0) & (0..=h).contains(&t.y.0) {
+            for (k, plane) in planes.iter_mut().enumerate() {
+                *plane = basis.plane(one(k));
+            }
+            return planes;
+        }
+        let c = |k: i32| f64::from(grid.coord(i64::from(k)));
+        // `max` then `min`, not `clamp` (which panics on an empty range).
+        let near = |p: f64, (lo, hi): (i32, i32)| p.max(c(lo)).min(c(hi));
+        // Each is an f32 value: a bound's, or the vertex's own (on screen in
+        // that coordinate, so exact in f32).
+        #[allow(clippy::cast_possible_truncation)]
+        let anchor = (
+            near(first.0, self.cols) as f32,
+            near(first.1, self.rows) as f32,
+        );
+        for (k, plane) in planes.iter_mut().enumerate() {
+            *plane = basis.plane_anchored(one(k), first, anchor);
+        }
+        planes
+    }
+
     /// Whether the triangle is clockwise on screen (its back faces the
     /// viewer).
     #[inline]

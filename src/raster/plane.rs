@@ -160,6 +160,41 @@ impl PlaneBasis {
 }
 
 impl PlaneBasis {
+    /// The vertex the planes are anchored at (0, 1 or 2).
+    #[inline]
+    pub fn first(&self) -> usize {
+        self.order[0]
+    }
+
+    /// [`PlaneBasis::plane`] anchored at the point `anchor` (pixels)
+    /// instead of at vertex [`PlaneBasis::first`], which lies at `first`
+    /// (pixels, exactly): the value there is taken in f64 from the
+    /// gradient before it is rounded. For a triangle whose anchor vertex
+    /// lies far off screen, where the `f32` terms `a (px - x0)` at the
+    /// pixels would be thousands of pixels' worth of the value and cancel
+    /// (and `x0` itself is rounded).
+    pub fn plane_anchored(&self, v: [f64; 3], first: (f64, f64), anchor: (f32, f32)) -> Plane {
+        let p = self.plane(v);
+        let [i0, i1, i2] = self.order;
+        let (dv1, dv2) = (v[i1] - v[i0], v[i2] - v[i0]);
+        let (a, b) = if self.det == 0.0 {
+            (0.0, 0.0)
+        } else {
+            (
+                (dv1 * self.dy2 - dv2 * self.dy1) / self.det,
+                (dv2 * self.dx1 - dv1 * self.dx2) / self.det,
+            )
+        };
+        let (ox, oy) = (f64::from(anchor.0) - first.0, f64::from(anchor.1) - first.1);
+        #[allow(clippy::cast_possible_truncation)]
+        Plane {
+            v0: (v[i0] + a * ox + b * oy) as f32,
+            x0: anchor.0,
+            y0: anchor.1,
+            ..p
+        }
+    }
+
     /// [`PlaneBasis::plane`] of each of the `N` values `v[corner][k]`, the
     /// same bits: the same IEEE operations in f64 lanes, two at a time
     /// (`N` even).
