@@ -35,7 +35,8 @@ use glam::{DVec3, Vec3};
 use crate::error::{Error, Result};
 use crate::frame::Frame;
 use crate::light::{
-    clamp01, eye_lights, light_terms, phong_from_eye, to_u8, view_vector, LightTerms, Terms,
+    box_mean, clamp01, eye_lights, light_terms, phong_from_eye, to_u8, view_vector, LightTerms,
+    Terms,
 };
 use crate::raster::Grid;
 use crate::render::{corner_from_eye, sample_geometry, Loaded, SampleGeometry, Surface, World};
@@ -365,16 +366,10 @@ fn pixel_samples(grid: &Grid, x: u32, y: u32) -> Vec<(usize, f32, f32)> {
 }
 
 /// The box filter exactly as the renderer resolves a pixel: the clamped
-/// samples summed in row order, times `1 / (s * s)`.
-fn box_mean(samples: u32, values: impl Iterator<Item = Vec3>) -> Vec3 {
-    let sum = values.fold(Vec3::ZERO, |acc, v| acc + v);
-    if samples == 1 {
-        sum
-    } else {
-        #[allow(clippy::cast_precision_loss)]
-        let inv_count = 1.0 / (samples * samples) as f32;
-        sum * inv_count
-    }
+/// samples summed in row order in f64, then [`box_mean`].
+fn pixel_mean(samples: u32, values: impl Iterator<Item = Vec3>) -> Vec3 {
+    let sum = values.fold(DVec3::ZERO, |acc, v| acc + v.as_dvec3());
+    box_mean(sum, samples * samples)
 }
 
 /// Explains pixel (x, y) of `scene` (`world` placed from it, with vertex
@@ -399,8 +394,8 @@ pub fn explain_pixel(scene: &Scene, world: &World, x: u32, y: u32) -> Result<Pix
             trace_sample(scene, world, px, py, geometry.get(idx).copied().flatten())
         })
         .collect::<Result<Vec<_>>>()?;
-    let sum = box_mean(scene.samples, sample_traces.iter().map(|t| t.value));
-    let intensity = box_mean(scene.samples, sample_traces.iter().map(|t| t.clamped));
+    let sum = pixel_mean(scene.samples, sample_traces.iter().map(|t| t.value));
+    let intensity = pixel_mean(scene.samples, sample_traces.iter().map(|t| t.clamped));
     Ok(PixelTrace {
         x,
         y,
@@ -1019,7 +1014,7 @@ pub fn term_images(scene: &Scene, world: &World, light: Option<usize>) -> Result
                 });
             }
             let mean = |f: &dyn Fn(&TermValues) -> Vec3| {
-                box_mean(
+                pixel_mean(
                     scene.samples,
                     values.iter().map(|v| v.as_ref().map_or(Vec3::ZERO, f)),
                 )
@@ -1216,9 +1211,9 @@ mod tests {
     #[test]
     fn box_mean_is_the_renderers_resolve() {
         let vals = [0.1f32, 0.2, 0.3, 0.4].map(Vec3::splat);
-        assert_eq!(box_mean(1, vals[..1].iter().copied()), vals[0]);
-        let sum = vals[0] + vals[1] + vals[2] + vals[3];
-        assert_eq!(box_mean(2, vals.iter().copied()), sum * 0.25);
+        assert_eq!(pixel_mean(1, vals[..1].iter().copied()), vals[0]);
+        let sum = vals.iter().fold(DVec3::ZERO, |a, v| a + v.as_dvec3());
+        assert_eq!(pixel_mean(2, vals.iter().copied()), (sum / 4.0).as_vec3());
     }
 
     #[test]

@@ -515,6 +515,18 @@ pub fn clamp01(i: Vec3) -> Vec3 {
     Vec3::new(c(i.x), c(i.y), c(i.z))
 }
 
+/// The mean of a pixel's `n` clamped sample intensities given their sum in
+/// f64 (SCENE.md "Lighting": averaged before the rounding), as the f32
+/// intensity its byte is made of ([`to_u8`]). The sum of up to 256 values
+/// in [0, 1] is exact in f64 where they are equal, and so is the division:
+/// a pixel of equal samples gets the byte of one sample, whatever the
+/// sample count. (In f32, 25 samples of background 0.1 summed to a mean
+/// whose byte was 25, against 26 at one sample.)
+#[inline]
+pub fn box_mean(sum: DVec3, n: u32) -> Vec3 {
+    (sum / f64::from(n)).as_vec3()
+}
+
 /// The 8-bit value of a clamped intensity: `floor(255 * I + 0.5)`.
 #[inline]
 pub fn to_u8(i: f32) -> u8 {
@@ -527,6 +539,36 @@ pub fn to_u8(i: f32) -> u8 {
 
 #[cfg(test)]
 mod tests {
+    /// A pixel whose samples are all equal gets the byte of one sample,
+    /// at every sample count (1 to 16 a side), for values on and near the
+    /// byte boundaries and the common decimal colours.
+    #[test]
+    fn a_mean_of_equal_samples_has_the_byte_of_one() {
+        let mut values: Vec<f32> = (0..=1000).map(|k| k as f32 / 1000.0).collect();
+        for k in 0..255 {
+            let edge = (k as f32 + 0.5) / 255.0;
+            values.extend([
+                edge,
+                f32::from_bits(edge.to_bits() - 1),
+                f32::from_bits(edge.to_bits() + 1),
+            ]);
+        }
+        for v in values {
+            for s in 1..=16u32 {
+                let n = s * s;
+                let sum = (0..n).fold(glam::DVec3::ZERO, |a, _| {
+                    a + glam::DVec3::splat(f64::from(v))
+                });
+                let mean = super::box_mean(sum, n);
+                assert_eq!(
+                    super::to_u8(mean.x),
+                    super::to_u8(v),
+                    "{v} at {s}x{s} samples"
+                );
+            }
+        }
+    }
+
     /// Both sides lit at once are the two one-sided calls, bit for bit:
     /// point and directional lights, with and without attenuation and the
     /// specular term, normals of every direction (zero included), points

@@ -418,6 +418,39 @@ fn mtl_keys_fall_back_to_the_model_material_one_by_one() {
     );
 }
 
+/// A flat colour keeps its byte at every sample count: the pixel is the
+/// mean of equal samples. Summed in f32 and multiplied by `1 / (s * s)`,
+/// background 0.1 came out 25 at 5 x 5 to 9 x 9 samples (26 at one), and
+/// 0.3 came out 76 at 3 x 3 (77); the reference's `sum * (1 / 49)` gave
+/// 0.5 the byte 127 at 7 x 7 (128).
+#[test]
+fn a_flat_colour_has_the_same_byte_at_every_sample_count() {
+    let mut scenes = Vec::new();
+    for s in 1..=16 {
+        scenes.push((
+            format!("s{s}.toml"),
+            format!("width = 2\nheight = 2\nsamples = {s}\nbackground = [0.1, 0.3, 0.5]\n"),
+        ));
+    }
+    let files: Vec<(&str, &str)> = scenes.iter().map(|(n, t)| (n.as_str(), t.as_str())).collect();
+    let dir = SceneDir::new(&files);
+    for s in 1..=16 {
+        let loaded = dir.load(&format!("s{s}.toml"));
+        let f = render(&loaded);
+        assert!(
+            f.rgb.chunks(3).all(|p| p == [26, 77, 128]),
+            "{s} x {s} samples: {:?}",
+            &f.rgb[..3]
+        );
+        let r = scanline::reference::render(&loaded.scene, &loaded.meshes);
+        assert!(
+            r.rgb.chunks(3).all(|p| p == [26, 77, 128]),
+            "reference, {s} x {s} samples: {:?}",
+            &r.rgb[..3]
+        );
+    }
+}
+
 #[test]
 fn samples_average_clamped_intensities_and_half_covered_pixels_get_half() {
     // A black quad whose right edge runs through the middle of pixel

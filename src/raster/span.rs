@@ -4,11 +4,11 @@
 //! sample: SCENE.md "Coverage and depth"), and a store. Shading happens
 //! afterwards, once a sample, for the winner only ([`Band::resolve`]).
 
-use glam::Vec3;
+use glam::{DVec3, Vec3};
 use wide::{f32x4, f32x8, i32x4};
 
 use super::{Grid, Setup, SmallEdges};
-use crate::light::{clamp01, to_u8};
+use crate::light::{box_mean, clamp01, to_u8};
 
 /// Marks a sample no triangle covers.
 pub const NONE: u32 = u32::MAX;
@@ -1264,8 +1264,7 @@ impl Band {
         let s = i64::from(grid.samples);
         let width = self.cols / s;
         let pixel_rows = self.rows / s;
-        #[allow(clippy::cast_precision_loss)]
-        let inv_count = 1.0 / (s * s) as f32;
+        let count = u32::try_from(s * s).unwrap_or(1);
         let immediate = !self.color.is_empty();
         let bg = [
             to_u8(clamp01(background).x),
@@ -1343,7 +1342,7 @@ impl Band {
         }
         for pj in 0..pixel_rows {
             for pi in 0..width {
-                let mut sum = Vec3::ZERO;
+                let mut sum = DVec3::ZERO;
                 for b in 0..s {
                     let r = pj * s + b;
                     for a in 0..s {
@@ -1362,10 +1361,10 @@ impl Band {
                             *shaded += 1;
                             shader.shade(id, grid.coord(c), grid.coord(self.row0 + r))
                         };
-                        sum += clamp01(colour);
+                        sum += clamp01(colour).as_dvec3();
                     }
                 }
-                let mean = if s == 1 { sum } else { sum * inv_count };
+                let mean = box_mean(sum, count);
                 let o = usize::try_from((pj * width + pi) * 3).unwrap_or(0);
                 rgb[o] = to_u8(mean.x);
                 rgb[o + 1] = to_u8(mean.y);

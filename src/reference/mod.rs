@@ -586,7 +586,9 @@ impl Prepared<'_> {
                 self.sample_info(&nearest[idx], c, r0 + b)
             })
             .collect();
-        let inv_count = 1.0 / (s * s) as f64;
+        // The mean by division: `sum * (1 / 49)` of 49 samples of 0.5 is
+        // below 0.5, and its byte 127.
+        let count = (s * s) as f64;
         for i in 0..width as i64 {
             let mut sum = DVec3::ZERO;
             for b in 0..s {
@@ -594,7 +596,7 @@ impl Prepared<'_> {
                     sum += DVec3::from_array(infos[(b * cols + i * s + a) as usize].color);
                 }
             }
-            let mean = sum * inv_count;
+            let mean = sum / count;
             out.intensity.push(mean.to_array());
             out.rgb
                 .extend([to_byte(mean.x), to_byte(mean.y), to_byte(mean.z)]);
