@@ -27,7 +27,7 @@ use crate::raster::plane::{Plane, PlaneBasis};
 use crate::raster::span::{
     prefetch_run_ahead, Band, BandStats, Coverage, Run, Shader, Touched, NONE,
 };
-use crate::raster::{on_screen, setup, Grid, ScreenVertex, Setup};
+use crate::raster::{on_screen, planes_off_screen, setup, Grid, ScreenVertex, Setup};
 use crate::scene::{Cull, Material, Scene, Shading};
 use crate::sphere;
 use crate::transform;
@@ -1708,14 +1708,12 @@ impl<'a> ChunkJob<'a> {
         out: &mut Chunk,
         sv: &[ScreenVertex; 3],
         attrs: &[[f64; ATTRS]; 3],
-        s: &Setup,
+        back: bool,
+        bounds: ((i32, i32), (i32, i32)),
     ) {
-        // The depth plane's basis (`PlaneBasis::new` at the pixel
-        // positions, its vertex order found on the snapped integers, the
-        // same bits; anchored on screen), made again here: returning it
-        // from the setup costs the flat loop, which has no other planes.
+        // The basis of `PlaneBasis::new` at the pixel positions, its vertex
+        // order found on the snapped integers (the same bits).
         let basis = PlaneBasis::from_snapped(sv.map(|t| t.x.0), sv.map(|t| t.y.0));
-        let back = s.back();
         // Gouraud with one side lit: the other side's planes are never
         // read (the shader reads the side the setup shows).
         let unread = if self.one_side && self.ctx.scene.shading == Shading::Gouraud {
@@ -1733,7 +1731,7 @@ impl<'a> ChunkJob<'a> {
         let mut planes = if on_screen(sv, self.grid) {
             basis.planes(attrs)
         } else {
-            s.planes_off_screen(&basis, sv, self.grid, attrs)
+            planes_off_screen(&basis, sv, self.grid, bounds, attrs)
         };
         for plane in &mut planes[unread] {
             *plane = Plane::default();
@@ -1776,7 +1774,15 @@ impl<'a> ChunkJob<'a> {
         let eager = self.eager_front && !s.back() && draw.slot < COLOUR_TAG;
         let local = u32::try_from(out.setups.len()).unwrap_or(u32::MAX);
         if self.n_attrs > 0 {
-            self.push_planes(out, &sv, &attrs_over_w(s.back(), &sv), &s);
+            // The setup's fields by value: a reference would keep the setup
+            // in memory in every mode's loop (a tenth of the flat frame).
+            self.push_planes(
+                out,
+                &sv,
+                &attrs_over_w(s.back(), &sv),
+                s.back(),
+                (s.cols, s.rows),
+            );
         }
         if self.keep_draws {
             out.draws.push(draw);

@@ -432,7 +432,10 @@ fn a_flat_colour_has_the_same_byte_at_every_sample_count() {
             format!("width = 2\nheight = 2\nsamples = {s}\nbackground = [0.1, 0.3, 0.5]\n"),
         ));
     }
-    let files: Vec<(&str, &str)> = scenes.iter().map(|(n, t)| (n.as_str(), t.as_str())).collect();
+    let files: Vec<(&str, &str)> = scenes
+        .iter()
+        .map(|(n, t)| (n.as_str(), t.as_str()))
+        .collect();
     let dir = SceneDir::new(&files);
     for s in 1..=16 {
         let loaded = dir.load(&format!("s{s}.toml"));

@@ -169,9 +169,52 @@ pub fn setup(v: &[ScreenVertex; 3], grid: &Grid, tag: u32) -> Option<Setup> {
     st.inv_w = if whole {
         basis.plane(inv_w)
     } else {
-        st.planes_off_screen(&basis, v, grid, &inv_w.map(|d| [d]))[0]
+        // The bounds by value: a reference to `st` would keep it in memory.
+        planes_off_screen(&basis, v, grid, (st.cols, st.rows), &inv_w.map(|d| [d]))[0]
     };
     Some(st)
+}
+
+/// The planes of `values` (one array of `N` per vertex of `v`) on `basis`
+/// (theirs), for a setup of sample bounds `cols` by `rows`, when some
+/// vertex lies off screen: anchored as [`PlaneBasis::planes`] anchors
+/// them if the anchor vertex is on screen, else at the nearest point
+/// of the centres of the sample bounds
+/// ([`PlaneBasis::plane_anchored`]). A clipped or wide triangle's
+/// vertex can lie up to the guard band (65 536 pixels) off screen.
+#[cold]
+#[inline(never)]
+pub fn planes_off_screen<const N: usize>(
+    basis: &PlaneBasis,
+    v: &[ScreenVertex; 3],
+    grid: &Grid,
+    (cols, rows): ((i32, i32), (i32, i32)),
+    values: &[[f64; N]; 3],
+) -> [Plane; N] {
+    let t = v[basis.first()];
+    #[allow(clippy::cast_precision_loss)]
+    let first = (t.x.0 as f64 / 256.0, t.y.0 as f64 / 256.0);
+    let (w, h) = grid.subpx;
+    let one = |k: usize| [values[0][k], values[1][k], values[2][k]];
+    // One at a time (the bits of `PlaneBasis::planes`, for any `N`).
+    let mut planes = [Plane::default(); N];
+    if (0..=w).contains(&t.x.0) & (0..=h).contains(&t.y.0) {
+        for (k, plane) in planes.iter_mut().enumerate() {
+            *plane = basis.plane(one(k));
+        }
+        return planes;
+    }
+    let c = |k: i32| f64::from(grid.coord(i64::from(k)));
+    // `max` then `min`, not `clamp` (which panics on an empty range).
+    let near = |p: f64, (lo, hi): (i32, i32)| p.max(c(lo)).min(c(hi));
+    // Each is an f32 value: a bound's, or the vertex's own (on screen in
+    // that coordinate, so exact in f32).
+    #[allow(clippy::cast_possible_truncation)]
+    let anchor = (near(first.0, cols) as f32, near(first.1, rows) as f32);
+    for (k, plane) in planes.iter_mut().enumerate() {
+        *plane = basis.plane_anchored(one(k), first, anchor);
+    }
+    planes
 }
 
 /// Whether a grid holds every vertex (1/256 pixel): none lies off screen.
@@ -210,51 +253,6 @@ fn bounds(x: [i64; 3], y: [i64; 3], grid: &Grid) -> Option<((i32, i32), (i32, i3
 }
 
 impl Setup {
-    /// The planes of `values` (one array of `N` per vertex of `v`, the
-    /// vertices this setup was made of) on `basis` (theirs) when some
-    /// vertex lies off screen: anchored as [`PlaneBasis::planes`] anchors
-    /// them if the anchor vertex is on screen, else at the nearest point
-    /// of the centres of the setup's sample bounds
-    /// ([`PlaneBasis::plane_anchored`]). A clipped or wide triangle's
-    /// vertex can lie up to the guard band (65 536 pixels) off screen.
-    #[cold]
-    #[inline(never)]
-    pub fn planes_off_screen<const N: usize>(
-        &self,
-        basis: &PlaneBasis,
-        v: &[ScreenVertex; 3],
-        grid: &Grid,
-        values: &[[f64; N]; 3],
-    ) -> [Plane; N] {
-        let t = v[basis.first()];
-        #[allow(clippy::cast_precision_loss)]
-        let first = (t.x.0 as f64 / 256.0, t.y.0 as f64 / 256.0);
-        let (w, h) = grid.subpx;
-        let one = |k: usize| [values[0][k], values[1][k], values[2][k]];
-        // One at a time (the bits of `PlaneBasis::planes`, for any `N`).
-        let mut planes = [Plane::default(); N];
-        if (0..=w).contains(&t.x.0) & (0..=h).contains(&t.y.0) {
-            for (k, plane) in planes.iter_mut().enumerate() {
-                *plane = basis.plane(one(k));
-            }
-            return planes;
-        }
-        let c = |k: i32| f64::from(grid.coord(i64::from(k)));
-        // `max` then `min`, not `clamp` (which panics on an empty range).
-        let near = |p: f64, (lo, hi): (i32, i32)| p.max(c(lo)).min(c(hi));
-        // Each is an f32 value: a bound's, or the vertex's own (on screen in
-        // that coordinate, so exact in f32).
-        #[allow(clippy::cast_possible_truncation)]
-        let anchor = (
-            near(first.0, self.cols) as f32,
-            near(first.1, self.rows) as f32,
-        );
-        for (k, plane) in planes.iter_mut().enumerate() {
-            *plane = basis.plane_anchored(one(k), first, anchor);
-        }
-        planes
-    }
-
     /// Whether the triangle is clockwise on screen (its back faces the
     /// viewer).
     #[inline]
