@@ -542,3 +542,47 @@ fn a_model_outside_the_view_is_rejected_whole_with_the_same_image() {
     );
     assert!(whole_stats.drawn > 0, "the copy in view is drawn");
 }
+
+/// Phong's interpolated normal is exactly zero halfway between opposite
+/// vertex normals (SCENE.md: "an interpolated phong normal of zero length
+/// is replaced by the face's normal"). The reference's f64 weights there
+/// are 0.5 give or take 1e-17, and it lit the noise-sized sum as a
+/// direction: 7 of 24 pixels of column 32 off by up to 244 levels. Found
+/// by session 13's lighting sweep.
+#[test]
+fn a_phong_normal_that_cancels_exactly_takes_the_face_normal_in_the_reference() {
+    let obj = "v -4 3 0\nv -4 -3 0\nv 4.125 3 0\nvn 1 0 0\nvn 1 0 0\nvn -1 0 0\nf 1//1 2//2 3//3\n";
+    let scene = |shading: &str| {
+        format!(
+            "width = 64\nheight = 48\nshading = \"{shading}\"\n[camera]\neye = [0, 0, 3]\n\
+             fov_y_deg = 90\n[[light]]\nposition = [0, 0, 2]\n[[model]]\npath = \"z.obj\"\n\
+             fit = false\n[model.material]\nka = [0.2, 0.3, 0.4]\nkd = [0.7, 0.5, 0.3]\n\
+             ks = [0.6, 0.6, 0.6]\nshininess = 20.0\n"
+        )
+    };
+    let dir = SceneDir::new(&[
+        ("z.obj", obj),
+        ("p.toml", &scene("phong")),
+        ("f.toml", &scene("faceted")),
+    ]);
+    let (phong, faceted) = (dir.load("p.toml"), dir.load("f.toml"));
+    let fast = render(&phong);
+    let reference = scanline::reference::render(&phong.scene, &phong.meshes);
+    let flat_face = scanline::reference::render(&faceted.scene, &faceted.meshes);
+    let mut covered = 0;
+    for y in 0..48u32 {
+        // Pixel centre 32.5 is halfway to vertex 3 (x = 65 px): N = 0.
+        let o = ((y * 64 + 32) * 3) as usize;
+        if fast.rgb[o..o + 3] == [0, 0, 0] {
+            continue;
+        }
+        covered += 1;
+        assert_eq!(
+            reference.rgb[o..o + 3],
+            flat_face.rgb[o..o + 3],
+            "reference, row {y}"
+        );
+        assert_eq!(fast.rgb[o..o + 3], flat_face.rgb[o..o + 3], "fast, row {y}");
+    }
+    assert!(covered >= 20, "{covered}");
+}

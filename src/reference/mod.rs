@@ -679,10 +679,18 @@ impl Prepared<'_> {
                 colors[0] * l[0] + colors[1] * l[1] + colors[2] * l[2]
             }
             Shading::Phong => {
-                let n = wt.corner_normals[0] * l[0]
-                    + wt.corner_normals[1] * l[1]
-                    + wt.corner_normals[2] * l[2];
-                let n = unit_or_zero(n);
+                let terms = [0, 1, 2].map(|k| wt.corner_normals[k] * l[k]);
+                let n = terms[0] + terms[1] + terms[2];
+                // Zero length as exact arithmetic would find it: a sum far
+                // below its terms is their rounding (opposite normals
+                // halfway, where the weights are 0.5 give or take 1e-17),
+                // not a direction.
+                let size: f64 = terms.iter().map(|t| t.length()).sum();
+                let n = if n.length() <= size * 1e-12 {
+                    DVec3::ZERO
+                } else {
+                    unit_or_zero(n)
+                };
                 let n = if n == DVec3::ZERO {
                     face.unit_normal
                 } else {
