@@ -243,7 +243,7 @@ where
         Ok(a) => Ok(Some(a)),
         Err(e) => match e.kind() {
             clap::error::ErrorKind::DisplayHelp | clap::error::ErrorKind::DisplayVersion => {
-                print!("{e}");
+                stdout!("{e}");
                 Ok(None)
             }
             _ => Err(Failure::Usage(e.render().to_string())),
@@ -294,7 +294,7 @@ where
             }
             if let Some(dir) = terms {
                 for p in crate::explain::write_term_images(&loaded, &dir, light, &output)? {
-                    eprintln!("wrote {}", p.display());
+                    stderrln!("wrote {}", p.display());
                 }
             }
             Ok(())
@@ -305,7 +305,7 @@ where
             overrides,
         }) => {
             let loaded = load(&input, &overrides)?;
-            print!("{}", crate::explain::explain_loaded(&loaded, x, y)?);
+            stdout!("{}", crate::explain::explain_loaded(&loaded, x, y)?);
             Ok(())
         }
         Some(Command::Bench {
@@ -318,9 +318,9 @@ where
             let loaded = load(&input, &overrides)?;
             let report = bench(&loaded, frames, threads);
             if json {
-                println!("{}", report.json());
+                stdoutln!("{}", report.json());
             } else {
-                println!("{report}");
+                stdoutln!("{report}");
             }
             Ok(())
         }
@@ -328,7 +328,7 @@ where
         Some(Command::Gen { dir }) => {
             let written = crate::gen::write_all(&dir).map_err(|e| Error::io(&dir, &e))?;
             for p in written {
-                eprintln!("wrote {}", p.display());
+                stderrln!("wrote {}", p.display());
             }
             Ok(())
         }
@@ -383,7 +383,7 @@ fn load_with_inputs(input: &Path, overrides: &Overrides) -> Result<(Loaded, Vec<
         // A big model takes a while to read, and as long again to place:
         // say so, rather than sit silent.
         let faces: usize = loaded.meshes.iter().map(|m| m.polygons.len()).sum();
-        eprintln!(
+        stderrln!(
             "scanline: read {} ({faces} faces) in {:.1} s; placing it",
             input.display(),
             took.as_secs_f64()
@@ -392,7 +392,7 @@ fn load_with_inputs(input: &Path, overrides: &Overrides) -> Result<(Loaded, Vec<
     overrides.apply(&mut loaded.scene);
     loaded.scene.validate()?;
     for w in &loaded.warnings {
-        eprintln!("scanline: warning: {w}");
+        stderrln!("scanline: warning: {w}");
     }
     Ok((loaded, inputs))
 }
@@ -411,14 +411,14 @@ fn write_and_say(
         .extension()
         .filter(|e| !e.eq_ignore_ascii_case("png"))
     {
-        eprintln!(
+        stderrln!(
             "warning: {} holds PNG data whatever its name says (`.{}`): scanline writes PNG only",
             shown.display(),
             ext.to_string_lossy()
         );
     }
     let s = &loaded.scene;
-    eprintln!(
+    stderrln!(
         "wrote {} ({}x{}, {}, {} samples{what}, {:.1} ms)",
         shown.display(),
         s.width,
@@ -452,7 +452,7 @@ fn render_to(
     });
     write_and_say(&frame, output, loaded, "", start.elapsed())?;
     if show_stats {
-        eprintln!(
+        stderrln!(
             "triangles in {}, culled {}, clipped {}, rejected {}, drawn {} (hidden back faces skipped {}); samples tested {}, written {}, shaded {}; flat faces shaded {}",
             stats.triangles_in,
             stats.culled,
@@ -488,7 +488,7 @@ fn with_progress<T>(renderer: &mut Renderer, render: impl FnOnce(&mut Renderer) 
                 std::thread::park_timeout(std::time::Duration::from_millis(250));
                 let (done, rows) = progress.rows();
                 if start.elapsed().as_secs() >= 1 && rows > 0 && !finished.load(Ordering::Relaxed) {
-                    eprint!(
+                    stderr!(
                         "\rscanline: rendering, {}% of {rows} rows",
                         done * 100 / rows
                     );
@@ -496,7 +496,7 @@ fn with_progress<T>(renderer: &mut Renderer, render: impl FnOnce(&mut Renderer) 
                 }
             }
             if shown {
-                eprint!("\r{:60}\r", "");
+                stderr!("\r{:60}\r", "");
             }
         });
         let out = render(renderer);
@@ -513,7 +513,7 @@ fn placed_on_threads(loaded: &Loaded, threads: usize, doing: &str) -> (World, Re
     let world = World::new(loaded, World::needs_vertex_normals(loaded.scene.shading));
     let renderer = Renderer::new(threads);
     if threads != 0 && renderer.threads() != threads {
-        eprintln!(
+        stderrln!(
             "scanline: warning: could not start {threads} worker threads; {doing} on {}",
             renderer.threads()
         );

@@ -48,6 +48,40 @@
 //! | reference | [`reference`](mod@reference) | every section, independently of the stages above |
 //! | run time against error | [`tradeoff`] | Coverage and depth (samples); Lighting (8-bit values) |
 
+/// `print!` to stdout that ignores a write error: `print!` panics when
+/// stdout is a closed pipe (`scanline explain ... | head -1`).
+macro_rules! stdout {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = write!(std::io::stdout().lock(), $($t)*);
+    }};
+}
+
+/// `println!` that ignores a write error, as [`stdout!`].
+macro_rules! stdoutln {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout().lock(), $($t)*);
+    }};
+}
+
+/// `eprint!` that ignores a write error: `eprint!` panics when stderr is a
+/// closed pipe (`scanline render ... 2>&1 | true`).
+macro_rules! stderr {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = write!(std::io::stderr().lock(), $($t)*);
+    }};
+}
+
+/// `eprintln!` that ignores a write error, as [`stderr!`].
+macro_rules! stderrln {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr().lock(), $($t)*);
+    }};
+}
+
 pub mod cli;
 pub mod clip;
 pub mod error;

@@ -935,7 +935,7 @@ pub fn command(
     }
     loaded.scene.validate()?;
     for w in &loaded.warnings {
-        eprintln!("scanline: warning: {w}");
+        stderrln!("scanline: warning: {w}");
     }
     let dir = out.map_or_else(
         || {
@@ -948,14 +948,14 @@ pub fn command(
     );
     let report = run(&loaded, config);
     let written = write(&report, &dir)?;
-    println!("{}", report.markdown());
+    stdoutln!("{}", report.markdown());
     for p in [
         &written.markdown,
         &written.csv,
         &written.plot,
         &written.truth,
     ] {
-        eprintln!("wrote {}", p.display());
+        stderrln!("wrote {}", p.display());
     }
     Ok(written)
 }

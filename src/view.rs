@@ -85,7 +85,7 @@ pub fn main(args: &ViewArgs) -> Result<()> {
     args.overrides.apply(&mut loaded.scene);
     loaded.scene.validate()?;
     for w in &loaded.warnings {
-        eprintln!("scanline: warning: {w}");
+        stderrln!("scanline: warning: {w}");
     }
     let shown = args
         .input
@@ -96,7 +96,7 @@ pub fn main(args: &ViewArgs) -> Result<()> {
         .map_or_else(|| "scanline".into(), |s| s.to_string_lossy().into_owned());
     if let Some(frames) = args.frames {
         if (keys.len() as u64) > frames {
-            eprintln!(
+            stderrln!(
                 "scanline: warning: --keys: only the first {frames} of {} keys are applied (one a frame, --frames {frames})",
                 keys.len()
             );

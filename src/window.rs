@@ -160,7 +160,7 @@ pub fn run(loaded: &Loaded, plan: &Plan) -> Result<()> {
         viewer.write_frame(path)?;
     }
     if plan.print_state {
-        print!("{}", state_toml(&viewer.frame_scene(Quality::Full)));
+        stdout!("{}", state_toml(&viewer.frame_scene(Quality::Full)));
     }
     Ok(())
 }
@@ -336,7 +336,7 @@ impl Viewer<'_> {
         let scene = self.frame_scene(Quality::Full);
         match crate::explain::explain_pixel(&scene, &self.world, px, py) {
             Ok(trace) => {
-                println!("{trace}");
+                stdoutln!("{trace}");
                 self.message = Some((
                     format!(
                         "pixel {px},{py}: I = ({:.3}, {:.3}, {:.3}) -> {:?}",
@@ -394,7 +394,7 @@ impl Viewer<'_> {
         };
         crate::output::write_png(&shown.frame, path)?;
         let where_ = std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf());
-        eprintln!("wrote {}", where_.display());
+        stderrln!("wrote {}", where_.display());
         Ok(())
     }
 

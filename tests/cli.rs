@@ -381,3 +381,42 @@ fn an_output_named_other_than_png_is_written_as_png_with_a_warning() {
         assert_eq!(said, warned, "{name}: {}", stderr(&o));
     }
 }
+
+/// A closed pipe on stdout or stderr is not a panic: `print!` and
+/// `eprint!` panic there ("failed printing to stdout: Broken pipe", exit
+/// 101), as in `scanline explain ... | head -1` or `2>&1 | true`. The pipe's
+/// read end is closed before the command writes.
+#[test]
+fn a_closed_pipe_on_stdout_or_stderr_is_not_a_panic() {
+    use std::process::Stdio;
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("bad.toml"), "width = 8\nwidth = 9\n").unwrap();
+    let bin = env!("CARGO_BIN_EXE_scanline");
+    // stdout closed: help, a bench's JSON, an explained pixel.
+    let obj = models("cube.obj");
+    let cases: [(&[&str], bool); 4] = [
+        (&["--help"], true),
+        (&["bench", &obj, "--frames", "1", "--json"], true),
+        (&["explain", &obj, "--pixel", "1,1"], true),
+        // stderr closed: an error message, exit 1.
+        (&["render", "bad.toml"], false),
+    ];
+    for (args, on_stdout) in cases {
+        let mut cmd = Command::new(bin);
+        cmd.current_dir(dir.path()).args(args).stdin(Stdio::null());
+        if on_stdout {
+            cmd.stdout(Stdio::piped()).stderr(Stdio::null());
+        } else {
+            cmd.stdout(Stdio::null()).stderr(Stdio::piped());
+        }
+        let mut child = cmd.spawn().unwrap();
+        drop(child.stdout.take());
+        drop(child.stderr.take());
+        let status = child.wait().unwrap();
+        assert_ne!(status.code(), Some(101), "{args:?}: panicked");
+        assert!(status.code().is_some(), "{args:?}: killed by a signal");
+        if !on_stdout {
+            assert_eq!(status.code(), Some(1), "{args:?}");
+        }
+    }
+}
