@@ -601,9 +601,10 @@ impl BenchReport {
     /// One JSON object.
     pub fn json(&self) -> String {
         let s = &self.stats;
+        let name = json_string(&self.name);
         format!(
-            "{{\"scene\":{:?},\"width\":{},\"height\":{},\"samples\":{},\"shading\":\"{}\",\"threads\":{},\"frames\":{},\"min_ms\":{:.4},\"median_ms\":{:.4},\"max_ms\":{:.4},\"triangles_in\":{},\"culled\":{},\"clipped\":{},\"rejected\":{},\"drawn\":{},\"hidden\":{},\"samples_tested\":{},\"samples_written\":{},\"samples_shaded\":{},\"overdraw\":{:.4},\"floor_min_ms\":{},\"floor_ratio\":{}}}",
-            self.name,
+            "{{\"scene\":{},\"width\":{},\"height\":{},\"samples\":{},\"shading\":\"{}\",\"threads\":{},\"frames\":{},\"min_ms\":{:.4},\"median_ms\":{:.4},\"max_ms\":{:.4},\"triangles_in\":{},\"culled\":{},\"clipped\":{},\"rejected\":{},\"drawn\":{},\"hidden\":{},\"samples_tested\":{},\"samples_written\":{},\"samples_shaded\":{},\"overdraw\":{:.4},\"floor_min_ms\":{},\"floor_ratio\":{}}}",
+            name,
             self.setting.0,
             self.setting.1,
             self.setting.2,
@@ -764,10 +765,50 @@ fn render_reference_to(loaded: &Loaded, output: &Path, threads: usize) -> Result
     write_and_say(&frame, output, loaded, &what, start.elapsed())
 }
 
+/// `text` as a JSON string: quotes, backslashes and control characters
+/// escaped, everything else as it is (JSON text is UTF-8). Not `{:?}`,
+/// whose `\u{301}` escapes are not JSON.
+pub fn json_string(text: &str) -> String {
+    use std::fmt::Write as _;
+    let mut out = String::with_capacity(text.len() + 2);
+    out.push('"');
+    for c in text.chars() {
+        match c {
+            '"' => out.push_str("\\\""),
+            '\\' => out.push_str("\\\\"),
+            '\n' => out.push_str("\\n"),
+            '\r' => out.push_str("\\r"),
+            '\t' => out.push_str("\\t"),
+            c if u32::from(c) < 0x20 => {
+                let _ = write!(out, "\\u{:04x}", u32::from(c));
+            }
+            c => out.push(c),
+        }
+    }
+    out.push('"');
+    out
+}
+
 #[cfg(test)]
 mod tests {
     #![allow(clippy::unwrap_used)]
     use super::*;
+
+    /// JSON strings escape what JSON requires and keep the rest as UTF-8:
+    /// `{:?}` wrote `\u{301}` (a combining accent, as macOS names `cafe`
+    /// with an accent), which is not JSON.
+    #[test]
+    fn json_strings_are_json() {
+        assert_eq!(
+            super::json_string("caf\u{65}\u{301}.toml"),
+            "\"cafe\u{301}.toml\""
+        );
+        assert_eq!(super::json_string("a\"b\\c"), r#""a\"b\\c""#);
+        assert_eq!(
+            super::json_string("\u{1b}[31m\n\u{7f}\u{ad}"),
+            "\"\\u001b[31m\\n\u{7f}\u{ad}\""
+        );
+    }
 
     #[test]
     fn bench_reports_the_floor_of_the_frames_samples() {
