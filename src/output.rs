@@ -43,11 +43,11 @@ pub fn write_png(frame: &Frame, path: &Path) -> Result<()> {
             return std::fs::write(path, &bytes).map_err(|e| Error::io(path, &e));
         }
     }
-    let file_name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let tmp = path.with_file_name(format!(".{file_name}.{}.tmp", std::process::id()));
+    // A short name of its own, not the target's name with a suffix: a
+    // target name near the 255-byte limit would make that one too long.
+    static WRITES: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let n = WRITES.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let tmp = path.with_file_name(format!(".scanline-{}-{n}.tmp", std::process::id()));
     if let Err(e) = std::fs::write(&tmp, &bytes) {
         let _ = std::fs::remove_file(&tmp);
         return Err(Error::io(path, &e));

@@ -420,3 +420,33 @@ fn a_closed_pipe_on_stdout_or_stderr_is_not_a_panic() {
         }
     }
 }
+
+/// An output name of 250 bytes (the file system allows 255) is written:
+/// the temporary file was the target's name plus about 12 bytes, "File
+/// name too long".
+#[test]
+fn an_output_name_near_the_length_limit_is_written() {
+    let dir = tempfile::tempdir().unwrap();
+    let name = format!("{}.png", "b".repeat(246));
+    let o = run(
+        dir.path(),
+        &[
+            "render",
+            &models("cube.obj"),
+            "--width",
+            "8",
+            "--height",
+            "6",
+            "-o",
+            &name,
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(dir.path().join(&name).is_file());
+    let left: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .filter(|n| n.to_string_lossy().ends_with(".tmp"))
+        .collect();
+    assert!(left.is_empty(), "{left:?}");
+}
