@@ -16,7 +16,7 @@
 //!   diffuse, specular, `f_att`, N.L, R.V, normals).
 //!
 //! Nothing here is a second copy of the equation: the renderer's own
-//! [`sample_geometry`] gives the winner, P and N of every sample (same
+//! [`sample_geometry_by_rows`] gives the winner, P and N of every sample (same
 //! setup, coverage, depth test and interpolation as a render), and every
 //! term comes from [`light_terms`], every sum from [`phong_from_eye`], the
 //! functions the shaders call, at the same `P - eye` (the renderer lights
@@ -39,7 +39,9 @@ use crate::light::{
     Terms,
 };
 use crate::raster::Grid;
-use crate::render::{corner_from_eye, sample_geometry, Loaded, SampleGeometry, Surface, World};
+use crate::render::{
+    corner_from_eye, sample_geometry_by_rows, Loaded, SampleGeometry, Surface, World,
+};
 use crate::scene::{Light, LightKind, Material, Scene, Shading};
 
 /// The equation evaluated at one point: the contract's quantities, each
@@ -386,14 +388,21 @@ pub fn explain_pixel(scene: &Scene, world: &World, x: u32, y: u32) -> Result<Pix
         });
     }
     check_world(scene, world)?;
-    let geometry = sample_geometry(scene, world);
     let grid = Grid::new(scene.width, scene.height, scene.samples);
-    let sample_traces = pixel_samples(&grid, x, y)
-        .into_iter()
-        .map(|(idx, px, py)| {
-            trace_sample(scene, world, px, py, geometry.get(idx).copied().flatten())
-        })
-        .collect::<Result<Vec<_>>>()?;
+    // The geometry of the pixel's row of samples only.
+    let first = usize::try_from(i64::from(y) * i64::from(scene.samples) * grid.cols).unwrap_or(0);
+    let mut sample_traces = Vec::new();
+    sample_geometry_by_rows(scene, world, y..y + 1, |_, row| {
+        for (idx, px, py) in pixel_samples(&grid, x, y) {
+            let g = idx
+                .checked_sub(first)
+                .and_then(|k| row.get(k))
+                .copied()
+                .flatten();
+            sample_traces.push(trace_sample(scene, world, px, py, g)?);
+        }
+        Ok(())
+    })?;
     let sum = pixel_mean(scene.samples, sample_traces.iter().map(|t| t.value));
     let intensity = pixel_mean(scene.samples, sample_traces.iter().map(|t| t.clamped));
     Ok(PixelTrace {
@@ -976,7 +985,6 @@ pub fn term_images(scene: &Scene, world: &World, light: Option<usize>) -> Result
     check_light(scene, light)?;
     check_world(scene, world)?;
     let factor_light = light.or_else(|| (!scene.lights.is_empty()).then_some(0));
-    let geometry = sample_geometry(scene, world);
     let grid = Grid::new(scene.width, scene.height, scene.samples);
     let pixels = scene.width as usize * scene.height as usize;
     let terms: Vec<Term> = Term::ALL
@@ -1003,12 +1011,21 @@ pub fn term_images(scene: &Scene, world: &World, light: Option<usize>) -> Result
         .map(|_| Frame::new(scene.width, scene.height))
         .collect();
     let mut values = Vec::new();
-    for y in 0..scene.height {
+    // A row of pixels' geometry at a time (a whole frame's would be about
+    // 170 bytes a sample).
+    sample_geometry_by_rows(scene, world, 0..scene.height, |y, row| {
+        let first =
+            usize::try_from(i64::from(y) * i64::from(scene.samples) * grid.cols).unwrap_or(0);
         for x in 0..scene.width {
             // The samples' values, row by row (None: background).
             values.clear();
             for (idx, _, _) in pixel_samples(&grid, x, y) {
-                values.push(match geometry.get(idx).copied().flatten() {
+                let g = idx
+                    .checked_sub(first)
+                    .and_then(|k| row.get(k))
+                    .copied()
+                    .flatten();
+                values.push(match g {
                     None => None,
                     Some(g) => Some(sample_values(scene, world, &g, light, factor_light)?),
                 });
@@ -1034,7 +1051,8 @@ pub fn term_images(scene: &Scene, world: &World, light: Option<usize>) -> Result
                 frame.rgb[o..o + 3].copy_from_slice(&[to_u8(c.x), to_u8(c.y), to_u8(c.z)]);
             }
         }
-    }
+        Ok(())
+    })?;
     let which =
         |k: Option<usize>| k.map_or_else(|| "all-lights".to_string(), |k| format!("light{k}"));
     out.images = terms

@@ -2669,6 +2669,27 @@ pub struct SampleGeometry {
 /// `world` must have vertex normals for gouraud and phong. This is the same
 /// setup, coverage, depth test and interpolation as a render.
 pub fn sample_geometry(scene: &Scene, world: &World) -> Vec<Option<SampleGeometry>> {
+    let mut all = Vec::new();
+    let rows = 0..scene.height;
+    let _: Result<()> = sample_geometry_by_rows(scene, world, rows, |_, row| {
+        all.extend_from_slice(row);
+        Ok(())
+    });
+    all
+}
+
+/// [`sample_geometry`] a row of pixels at a time: `f(y, geometry)` for each
+/// pixel row `y` of `pixel_rows`, in order, with the geometry of its
+/// `samples` rows of samples (row-major, `width * samples` a row), all of
+/// one frame. The geometry of a whole frame is about 170 bytes a sample (a
+/// 1024 x 1024 frame at 16 x 16 samples, 45 GB); a row at a time it is
+/// `width * samples^2` of them. Stops at `f`'s first error.
+pub fn sample_geometry_by_rows(
+    scene: &Scene,
+    world: &World,
+    pixel_rows: std::ops::Range<u32>,
+    mut f: impl FnMut(u32, &[Option<SampleGeometry>]) -> Result<()>,
+) -> Result<()> {
     // Interpolate P and N (the phong layout) whatever the mode.
     let mut layout = scene.clone();
     layout.shading = if world.vertex_normals {
@@ -2737,86 +2758,97 @@ pub fn sample_geometry(scene: &Scene, world: &World) -> Vec<Option<SampleGeometr
     }
     let end = set.end_id();
     sphere::draw_spheres::<GouraudShader<'_>>(&mut band, &grid, &spheres, end, None, &mut st);
-    band.id
-        .iter()
-        .enumerate()
-        .map(|(k, &id)| {
-            if id == NONE {
-                return None;
-            }
-            let k = i64::try_from(k).unwrap_or(0);
-            let (px, py) = (grid.coord(k % grid.cols), grid.coord(k / grid.cols));
-            let i = id as usize;
-            if i >= end {
-                let sp = &spheres[i - end];
-                let at = sp.lit_point(f64::from(px), f64::from(py))?;
-                let world_p = (ctx.eye + at.from_eye).as_vec3();
-                #[allow(clippy::cast_possible_truncation)]
-                return Some(SampleGeometry {
-                    surface: Surface::Sphere(u32::try_from(i - end).unwrap_or(u32::MAX)),
-                    depth: at.hit.t as f32,
-                    p: world_p,
-                    p_from_eye: at.from_eye,
-                    n: at.n,
-                    back: at.hit.inside,
-                    material: sp.material,
-                    corners: None,
-                    surface_point: world_p,
-                    surface_from_eye: at.from_eye.as_vec3(),
-                    gouraud: None,
-                });
-            }
-            let setup = set.setup(id);
-            let d = set.draw(id);
-            let model = &world.models[d.model as usize];
-            let face = &model.faces[d.face as usize];
-            let inv_w = setup.inv_w.at(px, py);
-            let from_eye = surfaces.attr3(id, 0, px, py, inv_w);
-            let point = (ctx.eye + from_eye.as_dvec3()).as_vec3();
-            let mut n = face.unit_normal;
-            if world.vertex_normals && matches!(scene.shading, Shading::Phong | Shading::Gouraud) {
-                let interpolated = surfaces.attr3(id, 3, px, py, inv_w).normalize_or_zero();
-                if interpolated != Vec3::ZERO {
-                    n = interpolated;
-                }
-            }
-            if setup.back() {
-                n = -n;
-            }
-            let tri = model.triangles[d.triangle as usize];
-            let gouraud = gouraud_scratch.as_ref().map(|g| {
-                let g_surfaces = Surfaces {
-                    set: &g.set,
-                    ctx: &gouraud_ctx,
-                    prefetch: false,
-                };
-                let g_setup = g.set.setup(id);
-                let k = if g_setup.back() { 3 } else { 0 };
-                g_surfaces.attr3(id, k, px, py, g_setup.inv_w.at(px, py))
+    let geometry_at = |k: usize, id: u32| -> Option<SampleGeometry> {
+        if id == NONE {
+            return None;
+        }
+        let k = i64::try_from(k).unwrap_or(0);
+        let (px, py) = (grid.coord(k % grid.cols), grid.coord(k / grid.cols));
+        let i = id as usize;
+        if i >= end {
+            let sp = &spheres[i - end];
+            let at = sp.lit_point(f64::from(px), f64::from(py))?;
+            let world_p = (ctx.eye + at.from_eye).as_vec3();
+            #[allow(clippy::cast_possible_truncation)]
+            return Some(SampleGeometry {
+                surface: Surface::Sphere(u32::try_from(i - end).unwrap_or(u32::MAX)),
+                depth: at.hit.t as f32,
+                p: world_p,
+                p_from_eye: at.from_eye,
+                n: at.n,
+                back: at.hit.inside,
+                material: sp.material,
+                corners: None,
+                surface_point: world_p,
+                surface_from_eye: at.from_eye.as_vec3(),
+                gouraud: None,
             });
-            let flat = scene.shading == Shading::Flat;
-            Some(SampleGeometry {
-                surface: Surface::Face(FaceId {
-                    model: d.model,
-                    face: d.face,
-                }),
-                depth: 1.0 / inv_w,
-                p: if flat { face.centroid } else { point },
-                p_from_eye: if flat {
-                    face.centroid64 - ctx.eye
-                } else {
-                    from_eye.as_dvec3()
-                },
-                n,
-                back: setup.back(),
-                material: model.materials[face.material as usize],
-                corners: Some((d.model, tri.corners)),
-                surface_point: point,
-                surface_from_eye: from_eye,
-                gouraud,
-            })
+        }
+        let setup = set.setup(id);
+        let d = set.draw(id);
+        let model = &world.models[d.model as usize];
+        let face = &model.faces[d.face as usize];
+        let inv_w = setup.inv_w.at(px, py);
+        let from_eye = surfaces.attr3(id, 0, px, py, inv_w);
+        let point = (ctx.eye + from_eye.as_dvec3()).as_vec3();
+        let mut n = face.unit_normal;
+        if world.vertex_normals && matches!(scene.shading, Shading::Phong | Shading::Gouraud) {
+            let interpolated = surfaces.attr3(id, 3, px, py, inv_w).normalize_or_zero();
+            if interpolated != Vec3::ZERO {
+                n = interpolated;
+            }
+        }
+        if setup.back() {
+            n = -n;
+        }
+        let tri = model.triangles[d.triangle as usize];
+        let gouraud = gouraud_scratch.as_ref().map(|g| {
+            let g_surfaces = Surfaces {
+                set: &g.set,
+                ctx: &gouraud_ctx,
+                prefetch: false,
+            };
+            let g_setup = g.set.setup(id);
+            let k = if g_setup.back() { 3 } else { 0 };
+            g_surfaces.attr3(id, k, px, py, g_setup.inv_w.at(px, py))
+        });
+        let flat = scene.shading == Shading::Flat;
+        Some(SampleGeometry {
+            surface: Surface::Face(FaceId {
+                model: d.model,
+                face: d.face,
+            }),
+            depth: 1.0 / inv_w,
+            p: if flat { face.centroid } else { point },
+            p_from_eye: if flat {
+                face.centroid64 - ctx.eye
+            } else {
+                from_eye.as_dvec3()
+            },
+            n,
+            back: setup.back(),
+            material: model.materials[face.material as usize],
+            corners: Some((d.model, tri.corners)),
+            surface_point: point,
+            surface_from_eye: from_eye,
+            gouraud,
         })
-        .collect()
+    };
+    let s = usize::try_from(grid.samples).unwrap_or(1);
+    let cols = usize::try_from(grid.cols).unwrap_or(0);
+    let mut row = Vec::with_capacity(s * cols);
+    for y in pixel_rows {
+        let first = y as usize * s * cols;
+        let ids = band.id.get(first..first + s * cols).unwrap_or(&[]);
+        row.clear();
+        row.extend(
+            ids.iter()
+                .enumerate()
+                .map(|(k, &id)| geometry_at(first + k, id)),
+        );
+        f(y, &row)?;
+    }
+    Ok(())
 }
 
 /// The world point the renderer interpolates (perspective-correctly, as
