@@ -280,12 +280,10 @@ where
             crate::explain::check_light(&loaded.scene, light)?;
             let output = output.unwrap_or_else(|| default_output(&input));
             crate::output::check_not_an_input(&output, &inputs)?;
+            crate::output::check_output_folder(&output)?;
             if let Some(dir) = &terms {
                 // Before rendering, so that a bad folder leaves no image.
-                std::fs::create_dir_all(dir).map_err(|e| Error::Flag {
-                    flag: "--terms".into(),
-                    message: format!("cannot make the folder {}: {e}", dir.display()),
-                })?;
+                crate::output::make_folder("--terms", dir)?;
             }
             if reference {
                 render_reference_to(&loaded, &output, threads)?;
@@ -326,6 +324,7 @@ where
         }
         Some(Command::View(args)) => Ok(crate::view::main(&args)?),
         Some(Command::Gen { dir }) => {
+            crate::output::make_folder("DIR", &dir)?;
             let written = crate::gen::write_all(&dir).map_err(|e| Error::io(&dir, &e))?;
             for p in written {
                 stderrln!("wrote {}", p.display());
@@ -345,6 +344,10 @@ where
                 truth_samples,
                 ..crate::tradeoff::Config::default()
             };
+            if let Some(dir) = &out {
+                // Before the long measurement, naming the flag.
+                crate::output::make_folder("--out", dir)?;
+            }
             crate::tradeoff::command(&input, out.as_deref(), width, height, &config)?;
             Ok(())
         }

@@ -83,6 +83,58 @@ pub fn check_not_an_input(output: &Path, inputs: &[PathBuf]) -> Result<()> {
     }
 }
 
+/// Makes the folder `dir` (and its parents) for the files of `flag`, or
+/// says why not, naming the flag: a file where the folder should be is
+/// said to be one (`create_dir_all` says only "File exists").
+pub fn make_folder(flag: &str, dir: &Path) -> Result<()> {
+    let message = if dir.is_file() {
+        format!("{} is a file, not a folder", dir.display())
+    } else {
+        match std::fs::create_dir_all(dir) {
+            Ok(()) => return Ok(()),
+            Err(e) => format!("cannot make the folder {}: {e}", dir.display()),
+        }
+    };
+    Err(Error::Flag {
+        flag: flag.into(),
+        message,
+    })
+}
+
+/// Checks, before a render, that its image can be written to `output`:
+/// the name does not end in a path separator (a folder), and the folder it
+/// goes into exists. So a long render is not lost to a typo, and the
+/// message names the flag and the missing folder (writing would say only
+/// "No such file or directory" or "Not a directory").
+pub fn check_output_folder(output: &Path) -> Result<()> {
+    let text = output.as_os_str().to_string_lossy();
+    let folder = output
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let message = if output.is_dir() {
+        format!(
+            "{} is a folder; give a file name such as image.png",
+            output.display()
+        )
+    } else if text.ends_with('/') || text.ends_with(std::path::MAIN_SEPARATOR) {
+        format!(
+            "{} names a folder; give a file name such as image.png",
+            output.display()
+        )
+    } else if !folder.exists() {
+        format!("the folder {} does not exist", folder.display())
+    } else if !folder.is_dir() {
+        format!("{} is not a folder", folder.display())
+    } else {
+        return Ok(());
+    };
+    Err(Error::Flag {
+        flag: "--output".into(),
+        message,
+    })
+}
+
 /// Reads a PNG back as a frame (for tests and comparisons).
 pub fn read_png(path: &Path) -> Result<Frame> {
     let img = image::open(path).map_err(|e| Error::Io {

@@ -863,8 +863,8 @@ fn scene_cases() -> Vec<Case> {
                 "-o",
                 "out/no/x.png",
             ],
-            expect: Expect::Error,
-            want: vec!["out/no/x.png: No such file or directory"],
+            expect: Expect::Usage,
+            want: vec!["--output: the folder out/no does not exist"],
         },
         Case {
             name: "output is a folder",
@@ -873,8 +873,15 @@ fn scene_cases() -> Vec<Case> {
                 ("out/x.png/keep", Vec::new()),
             ],
             args: vec!["m.obj", "--width", "8", "--height", "8", "-o", "out/x.png"],
-            expect: Expect::Error,
-            want: vec!["out/x.png: "],
+            expect: Expect::Usage,
+            want: vec!["--output: out/x.png is a folder"],
+        },
+        Case {
+            name: "output ends in a slash",
+            files: vec![("m.obj", with_tri("f 1 2 3\n"))],
+            args: vec!["m.obj", "--width", "8", "--height", "8", "-o", "newdir/"],
+            expect: Expect::Usage,
+            want: vec!["--output: newdir/ names a folder"],
         },
     ]
 }
@@ -948,7 +955,7 @@ fn flag_cases() -> Vec<Case> {
             files: vec![("m.obj", with_tri("f 1 2 3\n")), ("afile", b"x".to_vec())],
             args: vec!["m.obj", "--terms", "afile"],
             expect: Expect::Usage,
-            want: vec!["--terms: cannot make the folder afile"],
+            want: vec!["--terms: afile is a file, not a folder"],
         },
         flag_case(
             "flag without its value",

@@ -155,13 +155,18 @@ fn every_error_path_names_what_is_wrong_with_the_right_exit_code() {
             assert!(err.starts_with("scanline: error: "), "{err}");
         }
     }
-    // An unwritable output leaves nothing behind; a good render to it fails with the path.
+    // An output into a missing folder is refused before rendering, naming
+    // the flag and the folder, and leaves nothing behind.
     let o = run(
         d,
         &["render", &models("cube.obj"), "-o", "/no/such/dir/x.png"],
     );
-    assert_eq!(o.status.code(), Some(1));
-    assert!(stderr(&o).contains("/no/such/dir/x.png"), "{}", stderr(&o));
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("--output: the folder /no/such/dir does not exist"),
+        "{}",
+        stderr(&o)
+    );
     let leftovers: Vec<_> = std::fs::read_dir(d)
         .unwrap()
         .filter_map(|e| e.ok())
@@ -449,4 +454,19 @@ fn an_output_name_near_the_length_limit_is_written() {
         .filter(|n| n.to_string_lossy().ends_with(".tmp"))
         .collect();
     assert!(left.is_empty(), "{left:?}");
+}
+
+/// A folder argument that is an existing file is said to be one, naming the
+/// argument (`create_dir_all` said only "File exists (os error 17)").
+#[test]
+fn a_folder_argument_that_is_a_file_is_said_to_be_one() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("afile"), "x").unwrap();
+    let o = run(dir.path(), &["gen", "afile"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("DIR: afile is a file, not a folder"),
+        "{}",
+        stderr(&o)
+    );
 }
