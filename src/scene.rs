@@ -325,7 +325,7 @@ impl Scene {
         let table: Table = text.parse().map_err(|e: toml::de::Error| Error::Toml {
             path: source.to_path_buf(),
             line: e.span().map_or(1, |s| line_of(text, s.start)),
-            message: one_line(e.message()),
+            message: toml_message(text, &e),
         })?;
         let mut r = Reader::new(source, String::new(), &table);
         let defaults = Scene::default();
@@ -399,6 +399,56 @@ fn line_of(text: &str, at: usize) -> usize {
         .filter(|&&b| b == b'\n')
         .count()
         + 1
+}
+
+/// The parser's message on one line; for an integer beyond 64 bits (which
+/// the parser reports as "invalid type: integer `N` as i128, expected any
+/// valid TOML value", naming no key), one that names the key of its line
+/// and says what is wrong.
+fn toml_message(text: &str, e: &toml::de::Error) -> String {
+    let raw = one_line(e.message());
+    // The whole line the parser points at.
+    let line = e.span().and_then(|sp| {
+        let start = text.get(..sp.start)?.rfind('\n').map_or(0, |k| k + 1);
+        let rest = text.get(start..)?;
+        Some(rest.split('\n').next().unwrap_or("").trim())
+    });
+    if raw == "duplicate key" {
+        return match line {
+            Some(l) if l.starts_with("[[") => format!(
+                "duplicate key: {l} follows a table or key of the same name (write each one \
+                 as {l}, and a table such as [model.material] after its [[model]])"
+            ),
+            Some(l) if l.starts_with('[') => {
+                format!(
+                    "duplicate key: the table {l} is given twice, or a key of it was set before it"
+                )
+            }
+            Some(l) => match l.split('=').next().map(str::trim) {
+                Some(k) if !k.is_empty() => format!("duplicate key: `{k}` is given twice"),
+                _ => raw,
+            },
+            None => raw,
+        };
+    }
+    if !raw.contains("as i128") {
+        return raw;
+    }
+    let number = raw.split('`').nth(1).unwrap_or("");
+    let key = e
+        .span()
+        .and_then(|s| text.get(..s.start))
+        .and_then(|before| before.rsplit('\n').next())
+        .and_then(|line| line.split('=').next())
+        .map(str::trim)
+        .filter(|k| !k.is_empty() && !k.contains('['));
+    let what = format!(
+        "the integer {number} does not fit in 64 bits (TOML's integers are 64-bit; a float such as 1e20 is read as a number)"
+    );
+    match key {
+        Some(k) => format!("`{k}`: {what}"),
+        None => what,
+    }
 }
 
 fn one_line(s: &str) -> String {
@@ -1125,7 +1175,26 @@ mod tests {
             ),
             ("[camera]\nfar = 1e39", "overflows a 32-bit float"),
             ("light = 3", "`light`: expected an array of tables"),
-            ("width = 8\nwidth = 9", "scene.toml: line 2: invalid TOML"),
+            (
+                "width = 8\nwidth = 9",
+                "scene.toml: line 2: invalid TOML: duplicate key: `width` is given twice",
+            ),
+            (
+                "[model.material]\nka = [0, 0, 0]\n[[model]]\npath = \"m.obj\"",
+                "line 3: invalid TOML: duplicate key: [[model]] follows a table or key of the same name",
+            ),
+            (
+                "[camera]\nnear = 1\n[camera]\nfar = 9",
+                "line 3: invalid TOML: duplicate key: the table [camera] is given twice",
+            ),
+            (
+                "width = 99999999999999999999",
+                "line 1: invalid TOML: `width`: the integer 99999999999999999999 does not fit in 64 bits",
+            ),
+            (
+                "[camera]\nfov_y_deg = -99999999999999999999",
+                "line 2: invalid TOML: `fov_y_deg`: the integer -99999999999999999999 does not fit",
+            ),
         ];
         for (text, want) in cases {
             let got = err(text);
