@@ -286,6 +286,11 @@ where
                 crate::output::make_folder("--terms", dir)?;
             }
             if reference {
+                if stats {
+                    stderrln!(
+                        "scanline: warning: --stats: the reference renderer keeps no counters; none are printed"
+                    );
+                }
                 render_reference_to(&loaded, &output, threads)?;
             } else {
                 render_to(&loaded, &output, threads, stats)?;

@@ -470,3 +470,31 @@ fn a_folder_argument_that_is_a_file_is_said_to_be_one() {
         stderr(&o)
     );
 }
+
+/// `--stats` with `--reference` says it prints nothing (it was silently
+/// ignored).
+#[test]
+fn stats_with_the_reference_warn_that_there_are_none() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = run(
+        dir.path(),
+        &[
+            "render",
+            &models("cube.obj"),
+            "--width",
+            "8",
+            "--height",
+            "6",
+            "--reference",
+            "--stats",
+            "-o",
+            "r.png",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("scanline: warning: --stats: the reference renderer keeps no counters"),
+        "{}",
+        stderr(&o)
+    );
+}
