@@ -374,6 +374,21 @@ fn pixel_mean(samples: u32, values: impl Iterator<Item = Vec3>) -> Vec3 {
     box_mean(sum, samples * samples)
 }
 
+/// The geometry of sample `idx` (of the whole grid) in `row`, the samples
+/// of pixel row `y` that [`sample_geometry_by_rows`] gives.
+fn in_row(
+    grid: &Grid,
+    y: u32,
+    row: &[Option<SampleGeometry>],
+    idx: usize,
+) -> Option<SampleGeometry> {
+    let first = i64::from(y) * i64::from(grid.samples) * grid.cols;
+    let k = usize::try_from(first)
+        .ok()
+        .and_then(|f| idx.checked_sub(f))?;
+    row.get(k).copied().flatten()
+}
+
 /// Explains pixel (x, y) of `scene` (`world` placed from it, with vertex
 /// normals for gouraud and phong): every sample's winner and terms, and the
 /// pixel's value, equal to that pixel of [`crate::render::render_world`].
@@ -390,15 +405,10 @@ pub fn explain_pixel(scene: &Scene, world: &World, x: u32, y: u32) -> Result<Pix
     check_world(scene, world)?;
     let grid = Grid::new(scene.width, scene.height, scene.samples);
     // The geometry of the pixel's row of samples only.
-    let first = usize::try_from(i64::from(y) * i64::from(scene.samples) * grid.cols).unwrap_or(0);
     let mut sample_traces = Vec::new();
     sample_geometry_by_rows(scene, world, y..y + 1, |_, row| {
         for (idx, px, py) in pixel_samples(&grid, x, y) {
-            let g = idx
-                .checked_sub(first)
-                .and_then(|k| row.get(k))
-                .copied()
-                .flatten();
+            let g = in_row(&grid, y, row, idx);
             sample_traces.push(trace_sample(scene, world, px, py, g)?);
         }
         Ok(())
@@ -1014,18 +1024,11 @@ pub fn term_images(scene: &Scene, world: &World, light: Option<usize>) -> Result
     // A row of pixels' geometry at a time (a whole frame's would be about
     // 170 bytes a sample).
     sample_geometry_by_rows(scene, world, 0..scene.height, |y, row| {
-        let first =
-            usize::try_from(i64::from(y) * i64::from(scene.samples) * grid.cols).unwrap_or(0);
         for x in 0..scene.width {
             // The samples' values, row by row (None: background).
             values.clear();
             for (idx, _, _) in pixel_samples(&grid, x, y) {
-                let g = idx
-                    .checked_sub(first)
-                    .and_then(|k| row.get(k))
-                    .copied()
-                    .flatten();
-                values.push(match g {
+                values.push(match in_row(&grid, y, row, idx) {
                     None => None,
                     Some(g) => Some(sample_values(scene, world, &g, light, factor_light)?),
                 });
