@@ -194,11 +194,10 @@ pub fn planes_off_screen<const N: usize>(
     let t = v[basis.first()];
     #[allow(clippy::cast_precision_loss)]
     let first = (t.x.0 as f64 / 256.0, t.y.0 as f64 / 256.0);
-    let (w, h) = grid.subpx;
     let one = |k: usize| [values[0][k], values[1][k], values[2][k]];
     // One at a time (the bits of `PlaneBasis::planes`, for any `N`).
     let mut planes = [Plane::default(); N];
-    if (0..=w).contains(&t.x.0) & (0..=h).contains(&t.y.0) {
+    if vertex_on_screen(&t, grid) {
         for (k, plane) in planes.iter_mut().enumerate() {
             *plane = basis.plane(one(k));
         }
@@ -220,9 +219,15 @@ pub fn planes_off_screen<const N: usize>(
 /// Whether a grid holds every vertex (1/256 pixel): none lies off screen.
 #[inline]
 pub fn on_screen(v: &[ScreenVertex; 3], grid: &Grid) -> bool {
+    v.iter().all(|t| vertex_on_screen(t, grid))
+}
+
+/// Whether a grid holds the vertex `t`: `0 <= x <= width` and
+/// `0 <= y <= height` (1/256 pixel).
+#[inline]
+fn vertex_on_screen(t: &ScreenVertex, grid: &Grid) -> bool {
     let (w, h) = grid.subpx;
-    v.iter()
-        .all(|t| (0..=w).contains(&t.x.0) & (0..=h).contains(&t.y.0))
+    (0..=w).contains(&t.x.0) & (0..=h).contains(&t.y.0)
 }
 
 /// The sample columns and rows a triangle's bounds hold, clipped to the
