@@ -27,7 +27,9 @@ use crate::raster::plane::{Plane, PlaneBasis};
 use crate::raster::span::{
     prefetch_run_ahead, Band, BandStats, Coverage, Run, Shader, Touched, NONE,
 };
-use crate::raster::{on_screen, planes_off_screen, setup, Grid, ScreenVertex, Setup};
+use crate::raster::{
+    defer, on_screen, planes_off_screen, setup, signed_area2, Deferred, Grid, ScreenVertex, Setup,
+};
 use crate::scene::{Cull, Material, Scene, Shading};
 use crate::sphere;
 use crate::transform;
@@ -90,10 +92,12 @@ pub struct Options {
     /// nothing else can be drawn, so the rest of the frame is the
     /// background. Else every sample.
     pub clear_touched: bool,
-    /// The direct flat path: back faces are drawn after every other
-    /// triangle of the band, and one that is behind the depths already
-    /// there wherever it could cover a sample is skipped
-    /// ([`Band::is_behind`]); the others are drawn sample by sample, and a
+    /// The direct flat path: back faces are kept unset (their vertices,
+    /// bounds and a bound on their depth: [`Deferred`]) and drawn after
+    /// every other triangle of the band, and one that is behind the depths
+    /// already there wherever it could cover a sample is skipped
+    /// ([`Band::deferred_behind`], else set up and [`Band::is_behind`]);
+    /// the others are drawn sample by sample, and a
     /// depth tie with a sample already drawn (which the draw order decides)
     /// makes the frame be drawn again in order with this off. Else every
     /// triangle in draw order.
@@ -320,7 +324,10 @@ struct Chunk {
     /// One a setup, unless the frame does not read them (then empty).
     draws: Vec<Draw>,
     bins: Vec<Vec<u32>>,
-    /// With [`Options::hide_backs`], the back faces' bins (drawn after
+    /// With [`Options::hide_backs`], the back faces not culled, kept
+    /// unset ([`Deferred`]) until a band finds one it cannot prove hidden.
+    deferred: Vec<Deferred>,
+    /// With [`Options::hide_backs`], the bins of `deferred` (drawn after
     /// every chunk's `bins`); else empty.
     back_bins: Vec<Vec<u32>>,
     /// The back faces `cull = "auto"` culled, set up, with their bins: the
@@ -1531,6 +1538,7 @@ impl<'a> ChunkJob<'a> {
         out.setups.clear();
         out.attrs.clear();
         out.draws.clear();
+        out.deferred.clear();
         empty_bins(&mut out.bins, self.n_bands);
         out.culled.clear();
         empty_bins(&mut out.culled_bins, self.n_bands);
@@ -1739,6 +1747,16 @@ impl<'a> ChunkJob<'a> {
         out.attrs.extend_from_slice(&planes[..self.n_attrs]);
     }
 
+    /// The first and last band that sample rows `rows` (within the grid)
+    /// reach.
+    #[inline]
+    fn bands_of(&self, rows: (i32, i32)) -> (usize, usize) {
+        // Rows are within the grid, so not negative.
+        let first = (rows.0.unsigned_abs() / self.band_sample_rows) as usize;
+        let last = ((rows.1.unsigned_abs() / self.band_sample_rows) as usize).min(self.n_bands - 1);
+        (first, last)
+    }
+
     /// Sets up one screen triangle and appends it to `out` (unless it
     /// covers no sample or is culled), binned. Returns whether it was drawn
     /// or culled.
@@ -1753,13 +1771,28 @@ impl<'a> ChunkJob<'a> {
         attrs_over_w: impl FnOnce(bool, &[ScreenVertex; 3]) -> [[f64; ATTRS]; 3],
     ) -> bool {
         let draw = face.draw;
+        if self.defer_backs
+            && !face.cull_back
+            && signed_area2(sv.map(|t| t.x.0), sv.map(|t| t.y.0)) > 0
+        {
+            // A back face is kept unset: most are hidden by the front
+            // faces, which the band draws first.
+            let Some(kept) = defer(&sv, self.grid, draw.slot) else {
+                return false;
+            };
+            let (first, last) = self.bands_of(kept.rows);
+            let local = u32::try_from(out.deferred.len()).unwrap_or(u32::MAX);
+            for bin in &mut out.back_bins[first..=last] {
+                bin.push(local);
+            }
+            out.deferred.push(kept);
+            st.drawn += 1;
+            return true;
+        }
         let Some(s) = setup(&sv, self.grid, draw.slot) else {
             return false;
         };
-        // Rows are within the grid, so not negative.
-        let first = (s.rows.0.unsigned_abs() / self.band_sample_rows) as usize;
-        let last =
-            ((s.rows.1.unsigned_abs() / self.band_sample_rows) as usize).min(self.n_bands - 1);
+        let (first, last) = self.bands_of(s.rows);
         if face.cull_back && s.back() {
             st.culled += 1;
             if face.check_culled {
@@ -1787,12 +1820,7 @@ impl<'a> ChunkJob<'a> {
         if self.keep_draws {
             out.draws.push(draw);
         }
-        let bins = if self.defer_backs && s.back() {
-            &mut out.back_bins
-        } else {
-            &mut out.bins
-        };
-        for bin in &mut bins[first..=last] {
+        for bin in &mut out.bins[first..=last] {
             bin.push(local);
         }
         out.setups.push(s);
@@ -2096,25 +2124,40 @@ impl Bands<'_> {
                         }
                     }
                 }
-                // The back faces (direct path only, never coloured at
-                // setup), in draw order, after every other triangle.
-                for (ci, chunk) in chunks.iter().enumerate() {
-                    let first = u32::try_from(ci).unwrap_or(0) << set.local_bits;
+                // The back faces (direct path only, kept unset), in draw
+                // order, after every other triangle: each proven hidden
+                // from its vertices, else set up and proven hidden by its
+                // coverage, else drawn.
+                for chunk in chunks {
                     let Some(bin) = chunk.back_bins.get(b) else {
                         continue;
                     };
                     for &local in bin {
-                        let setup = &chunk.setups[local as usize];
-                        if band.is_behind(grid, setup) {
+                        let Some(kept) = chunk.deferred.get(local as usize) else {
+                            continue;
+                        };
+                        if band.deferred_behind(kept) {
                             hidden += 1;
                             continue;
                         }
-                        let id = first | local;
-                        let mut colour = |px: f32, py: f32| {
-                            looked_up += 1;
-                            pack(shader.shade_u8(id, px, py))
+                        let Some(setup) = kept.setup(grid) else {
+                            // It covers no sample.
+                            continue;
                         };
-                        if band.draw_checking_ties(grid, setup, id, Some(&mut colour), &mut st) {
+                        if band.is_behind(grid, &setup) {
+                            hidden += 1;
+                            continue;
+                        }
+                        // The direct path's shader is flat: its colour is
+                        // one a face side, found when first stored.
+                        let (tag, back) = (setup.tag(), setup.back());
+                        let mut colour = |_: f32, _: f32| {
+                            looked_up += 1;
+                            let bytes = shader.face_u8(tag, back);
+                            debug_assert!(bytes.is_some(), "the direct path is flat");
+                            pack(bytes.unwrap_or_default())
+                        };
+                        if band.draw_checking_ties(grid, &setup, 0, Some(&mut colour), &mut st) {
                             self.tie.store(true, Ordering::Relaxed);
                         }
                     }
@@ -2294,6 +2337,12 @@ impl<'a> FlatShader<'a> {
         }
     }
 
+    /// The bytes of a side of face slot `slot` (a setup's tag).
+    #[inline]
+    fn side_u8(&self, slot: u32, back: bool) -> [u8; 3] {
+        self.colour_bytes_with(slot, back, || self.draw_of_slot(slot))
+    }
+
     fn colour_bytes(&self, d: Draw, back: bool) -> [u8; 3] {
         self.colour_bytes_with(d.slot, back, || d)
     }
@@ -2364,8 +2413,11 @@ impl Shader for FlatShader<'_> {
     #[inline]
     fn shade_u8(&self, id: u32, _px: f32, _py: f32) -> [u8; 3] {
         let setup = self.s.set.setup(id);
-        let slot = setup.tag();
-        self.colour_bytes_with(slot, setup.back(), || self.draw_of_slot(slot))
+        self.side_u8(setup.tag(), setup.back())
+    }
+
+    fn face_u8(&self, tag: u32, back: bool) -> Option<[u8; 3]> {
+        Some(self.side_u8(tag, back))
     }
 
     fn constant_for(&self, _id: u32) -> bool {

@@ -298,6 +298,10 @@ impl<S: Shader> Shader for WithSpheres<'_, S> {
         (id as usize) < self.first_id && self.inner.constant_for(id)
     }
 
+    fn face_u8(&self, tag: u32, back: bool) -> Option<[u8; 3]> {
+        self.inner.face_u8(tag, back)
+    }
+
     #[inline]
     fn shade_runs_u8(&self, grid: &Grid, py: f32, runs: &[Run], out: &mut [u8]) {
         // Consecutive mesh runs go to the inner shader together.

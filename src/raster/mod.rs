@@ -175,6 +175,105 @@ pub fn setup(v: &[ScreenVertex; 3], grid: &Grid, tag: u32) -> Option<Setup> {
     Some(st)
 }
 
+/// A triangle kept as its snapped vertices until it is needed (the direct
+/// flat path's back faces, most of which the front faces hide): what bins
+/// it (its sample rows), proves it hidden without setting it up
+/// ([`Deferred::bound`]) and sets it up later ([`Deferred::setup`], the
+/// bits [`setup`] gives now: a pure function of the same values).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Deferred {
+    /// Snapped vertex x in 1/256 pixel, in the order given.
+    pub x: [i32; 3],
+    /// Snapped vertex y in 1/256 pixel.
+    pub y: [i32; 3],
+    /// The vertices' `1/w`.
+    pub inv_w: [f64; 3],
+    /// First and last sample row of the bounds (as [`Setup::rows`]).
+    pub rows: (i32, i32),
+    /// First and last sample column of the bounds (as [`Setup::cols`]).
+    pub cols: (i32, i32),
+    /// An upper bound on every depth the triangle's setup computes at a
+    /// sample it covers, in any draw path; `+inf` where none is made
+    /// (a vertex off screen, or more than one sample a pixel).
+    pub bound: f64,
+    /// The tag for [`setup`].
+    pub tag: u32,
+}
+
+impl Deferred {
+    /// The triangle's setup: [`setup`] of its vertices, so the bits an
+    /// eager setup would have had (`None` if it covers no sample).
+    #[inline]
+    pub fn setup(&self, grid: &Grid) -> Option<Setup> {
+        let v = [0, 1, 2].map(|k| ScreenVertex {
+            x: SubPx(i64::from(self.x[k])),
+            y: SubPx(i64::from(self.y[k])),
+            inv_w: self.inv_w[k],
+        });
+        setup(&v, grid, self.tag)
+    }
+}
+
+/// Keeps a triangle of snapped vertices for later ([`Deferred`]): `None`
+/// when it cannot cover a sample (zero area, or no sample row or column
+/// inside its bounds, as [`setup`] rejects).
+///
+/// The bound: at a covered sample (inside or on the snapped triangle) the
+/// exact plane through the vertices' `1/w` is at most their largest, `m`.
+/// The setup's `f32` plane and its evaluation `v0 + b (py - y0) + a (px -
+/// x0)` differ from it by at most `4.01 * 2^-24 (|v0| + |a| |px - x0| + |b|
+/// |py - y0|)`: the rounding of `v0`, `a` and `b` to `f32`, of the two
+/// products and two sums (with one sample a pixel at an on-screen anchor,
+/// `px`, `x0` and their difference are exact in `f32`), and the `f64`
+/// gradient's own error (below `2^-49` of the bound below). With `D` the
+/// largest difference of the three `1/w` and `W x H` the triangle's extent
+/// in pixels, `|a| <= 2 D H / |det|` and `|b| <= 2 D W / |det|` (Cramer's
+/// rule, `det` the doubled area in square pixels), and `|px - x0| <= W`,
+/// `|py - y0| <= H` inside it. So every depth is below
+/// `m + 2^-19 (max |1/w| + 4 D W H / |det|)`, eight times the error. A
+/// non-finite value makes the bound NaN or `+inf`: never below a depth.
+#[inline(always)]
+pub fn defer(v: &[ScreenVertex; 3], grid: &Grid, tag: u32) -> Option<Deferred> {
+    let s = i64::from(grid.samples);
+    let x = [v[0].x.0 * s, v[1].x.0 * s, v[2].x.0 * s];
+    let y = [v[0].y.0 * s, v[1].y.0 * s, v[2].y.0 * s];
+    let area2 = signed_area2(x, y);
+    if area2 == 0 {
+        return None;
+    }
+    let (cols, rows, _, whole) = bounds(x, y, grid)?;
+    let inv_w = v.map(|t| t.inv_w);
+    let bound = if whole && grid.samples == 1 {
+        let most = inv_w[0].max(inv_w[1]).max(inv_w[2]);
+        let least = inv_w[0].min(inv_w[1]).min(inv_w[2]);
+        let size = inv_w[0].abs().max(inv_w[1].abs()).max(inv_w[2].abs());
+        let extent = |a: [i64; 3]| {
+            #[allow(clippy::cast_precision_loss)]
+            let e = (a[0].max(a[1]).max(a[2]) - a[0].min(a[1]).min(a[2])) as f64;
+            e / 256.0
+        };
+        // Exact: on screen, `area2` is below 2^45.
+        #[allow(clippy::cast_precision_loss)]
+        let det = area2.unsigned_abs() as f64 / 65536.0;
+        let slope = 4.0 * (most - least) * extent(x) * extent(y) / det;
+        most + (size + slope) * (1.0 / f64::from(1u32 << 19))
+    } else {
+        f64::INFINITY
+    };
+    #[allow(clippy::cast_possible_truncation)]
+    let kept = Deferred {
+        // The bit budget (fixed.rs) keeps snapped coordinates below 2^25.
+        x: v.map(|t| t.x.0 as i32),
+        y: v.map(|t| t.y.0 as i32),
+        inv_w,
+        rows,
+        cols,
+        bound,
+        tag,
+    };
+    Some(kept)
+}
+
 /// The planes of `values` (one array of `N` per vertex of `v`) on `basis`
 /// (theirs), for a setup of sample bounds `cols` by `rows`, when some
 /// vertex lies off screen: anchored as [`PlaneBasis::planes`] anchors

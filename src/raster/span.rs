@@ -7,7 +7,7 @@
 use glam::{DVec3, Vec3};
 use wide::{f32x4, f32x8, i32x4};
 
-use super::{Grid, Setup, SmallEdges};
+use super::{Deferred, Grid, Setup, SmallEdges};
 use crate::light::{box_mean, clamp01, to_u8};
 
 /// Marks a sample no triangle covers.
@@ -38,6 +38,14 @@ pub trait Shader: Sync {
     /// of samples it won can reuse it).
     fn constant_for(&self, _id: u32) -> bool {
         false
+    }
+
+    /// The 8-bit colour of a side of the face a setup's tag names, for a
+    /// shader whose colour is one a face side (flat): the bytes
+    /// [`Shader::shade_u8`] gives every sample of a setup with that tag
+    /// and side. `None` for a shader whose colour is not per face.
+    fn face_u8(&self, _tag: u32, _back: bool) -> Option<[u8; 3]> {
+        None
     }
 
     /// The 8-bit colours of a run of samples of one sample row `py`, one
@@ -184,6 +192,10 @@ pub struct Band {
 
 /// The side of [`Band::make_tiles`]' tiles, in samples.
 const TILE: usize = 8;
+
+/// The most samples of its bounds [`Band::deferred_behind`] tests one by
+/// one (beyond, it reads the tiles).
+const DEFERRED_SAMPLES: i64 = 32;
 
 /// A rectangle of a band's samples, band-relative and half-open: columns
 /// `cols.0..cols.1` of rows `rows.0..rows.1`.
@@ -1083,37 +1095,91 @@ impl Band {
             (grid.coord(c0), grid.coord(c1)),
             (grid.coord(rows.start), grid.coord(rows.end - 1)),
         );
-        // `!(bound < d)`, not `d <= bound`: a NaN bound is never behind.
-        let behind = |d: f32| bound < f64::from(d);
         if setup.cover != 0 {
-            // A tiny triangle's own samples.
+            // A tiny triangle's own samples. `!(bound < d)`, not
+            // `d <= bound`: a NaN bound is never behind.
             tiny_samples(setup, self.row0, self.cols, self.depth.len())
-                .all(|(o, _, _)| behind(self.depth[o]))
+                .all(|(o, _, _)| bound < f64::from(self.depth[o]))
         } else {
-            let width = usize::try_from(self.cols).unwrap_or(0);
-            let (Ok(lo), Ok(hi)) = (usize::try_from(c0), usize::try_from(c1)) else {
+            self.tiles_behind(bound, (c0, c1), rows)
+        }
+    }
+
+    /// Whether the depth `bound` is below the least depth of every
+    /// [`Band::make_tiles`] tile that holds a sample of columns `c0..=c1`
+    /// of `rows` (made the first time they are needed): a least over more
+    /// samples can only be smaller.
+    fn tiles_behind(
+        &mut self,
+        bound: f64,
+        (c0, c1): (i64, i64),
+        rows: std::ops::Range<i64>,
+    ) -> bool {
+        let width = usize::try_from(self.cols).unwrap_or(0);
+        let (Ok(lo), Ok(hi)) = (usize::try_from(c0), usize::try_from(c1)) else {
+            return false;
+        };
+        if !self.tiles_made {
+            self.make_tiles();
+        }
+        let per_row = width.div_ceil(TILE);
+        let r0 = usize::try_from(rows.start - self.row0).unwrap_or(0) / TILE;
+        let r1 = usize::try_from(rows.end - 1 - self.row0).unwrap_or(0) / TILE;
+        let mut nearest = f32::INFINITY;
+        for tr in r0..=r1 {
+            let Some(tiles) = self
+                .tile_least
+                .get(tr * per_row + lo / TILE..=tr * per_row + hi / TILE)
+            else {
                 return false;
             };
-            // The least depth of the tiles that hold the bounds' samples
-            // in this band: a least over more samples can only be smaller.
-            if !self.tiles_made {
-                self.make_tiles();
-            }
-            let per_row = width.div_ceil(TILE);
-            let r0 = usize::try_from(rows.start - self.row0).unwrap_or(0) / TILE;
-            let r1 = usize::try_from(rows.end - 1 - self.row0).unwrap_or(0) / TILE;
-            let mut nearest = f32::INFINITY;
-            for tr in r0..=r1 {
-                let Some(tiles) = self
-                    .tile_least
-                    .get(tr * per_row + lo / TILE..=tr * per_row + hi / TILE)
-                else {
-                    return false;
-                };
-                nearest = tiles.iter().fold(nearest, |m, &d| m.min(d));
-            }
-            behind(nearest)
+            nearest = tiles.iter().fold(nearest, |m, &d| m.min(d));
         }
+        // `!(bound < d)` is never behind for a NaN bound.
+        bound < f64::from(nearest)
+    }
+
+    /// [`Band::is_behind`] for a triangle not yet set up: its
+    /// [`Deferred::bound`] is below the depth of every sample of its
+    /// bounds in this band (bounds of at most 32 samples in the band
+    /// here, one by one), else below the least depths of the tiles its
+    /// bounds touch. Each covered sample is one of those, so a `true`
+    /// means drawing it now or later stores and ties nothing.
+    pub fn deferred_behind(&mut self, d: &Deferred) -> bool {
+        let rows = i64::from(d.rows.0).max(self.row0)
+            ..(i64::from(d.rows.1) + 1).min(self.row0 + self.rows);
+        if rows.is_empty() {
+            // It covers nothing in this band.
+            return true;
+        }
+        let (c0, c1) = (i64::from(d.cols.0), i64::from(d.cols.1));
+        let n = (c1 - c0 + 1) * (rows.end - rows.start);
+        if n > DEFERRED_SAMPLES {
+            return self.tiles_behind(d.bound, (c0, c1), rows);
+        }
+        let (Ok(lo), Ok(len), Ok(width)) = (
+            usize::try_from(c0),
+            usize::try_from(c1 - c0 + 1),
+            usize::try_from(self.cols),
+        ) else {
+            return false;
+        };
+        let first = usize::try_from(rows.start - self.row0).unwrap_or(0);
+        let count = usize::try_from(rows.end - rows.start).unwrap_or(0);
+        // The least depth of the samples (a NaN depth, which no write
+        // stores, is passed over: no triangle could replace it anyway).
+        let mut least = f32::INFINITY;
+        for r in first..first + count {
+            let o = r * width + lo;
+            let Some(row) = self.depth.get(o..o + len) else {
+                return false;
+            };
+            for &z in row {
+                least = if z < least { z } else { least };
+            }
+        }
+        // `!(bound < d)` is never behind for a NaN bound.
+        d.bound < f64::from(least)
     }
 
     /// Whether drawing `setup` in this band now would store a sample or
@@ -1699,6 +1765,187 @@ mod tests {
                 assert_eq!(least, all, "case {case}, tile {t}");
             }
         }
+    }
+
+    /// [`Deferred::bound`] is above every depth a draw stores for the
+    /// triangle (every coverage path, on an empty band), slivers and steep
+    /// depths included, and not far above where the depth is smooth; and
+    /// [`Deferred::setup`] is the eager setup, bit for bit.
+    #[test]
+    fn a_deferred_bound_is_above_every_depth_drawn() {
+        use crate::raster::defer;
+        let mut rnd = uniform(31);
+        let grid = Grid::new(61, 37, 1);
+        let (mut checked, mut tight, mut slivers) = (0, 0, 0);
+        for n in 0..6000 {
+            let size = [1.5, 4.0, 12.0, 60.0][n % 4];
+            let (cx, cy) = (rnd(56.0) + 2.0, rnd(32.0) + 2.0);
+            let mut p = [0; 3].map(|_| (cx + rnd(size), cy + rnd(size)));
+            if n % 2 == 0 {
+                // A long sliver: the third vertex a hair off the first
+                // edge.
+                p[1] = (p[0].0 + rnd(40.0) - 20.0, p[0].1 + rnd(30.0) - 15.0);
+                let t = rnd(1.0);
+                let off = [1e-2, 1e-3, 4.0 / 256.0, 1.0 / 256.0][n / 2 % 4];
+                p[2] = (
+                    p[0].0 + t * (p[1].0 - p[0].0) + off,
+                    p[0].1 + t * (p[1].1 - p[0].1) - off,
+                );
+            }
+            if n % 7 == 3 {
+                // A long edge through sample centres, both ends at the
+                // nearest depth, and the far apex a hair off it: the
+                // gradient across is huge and its terms cancel along the
+                // edge, where the plane is at its largest.
+                let (x0, y0) = ((rnd(20.0)).floor() + 0.5, (rnd(10.0)).floor() + 0.5);
+                let k = [4.0, 8.0, 12.0][n % 3];
+                let hair = [1.0, 2.0, 5.0][n / 3 % 3] / 256.0;
+                p = [
+                    (x0, y0),
+                    (x0 + 4.0 * k, y0 + k),
+                    (x0 + 2.0 * k + hair, y0 + k / 2.0 - hair),
+                ];
+            } else if n % 3 == 1 {
+                // Vertices at sample centres: a sample where the plane
+                // takes a vertex's value, rounded to f32.
+                p = p.map(|(x, y)| (x.floor() + 0.5, y.floor() + 0.5));
+            }
+            // Depths from flat to steep (w from 0.01 to 100).
+            let (near, depth) = [(0.5, 0.01), (0.01, 10.0), (0.3, 0.3), (1e-4, 1e-5)][n / 4 % 4];
+            let mut v = p.map(|(x, y)| ScreenVertex {
+                x: SubPx::snap(x.clamp(0.0, 61.0)),
+                y: SubPx::snap(y.clamp(0.0, 37.0)),
+                inv_w: near + rnd(depth),
+            });
+            if n % 7 == 3 {
+                v[1].inv_w = v[0].inv_w;
+                v[2].inv_w = v[0].inv_w * 0.01;
+            }
+            let Some(kept) = defer(&v, &grid, 5) else {
+                assert!(
+                    setup(&v, &grid, 5).is_none(),
+                    "case {n}: deferred rejected it"
+                );
+                continue;
+            };
+            assert_eq!(kept.setup(&grid), setup(&v, &grid, 5), "case {n}");
+            let Some(s) = kept.setup(&grid) else {
+                continue;
+            };
+            assert!(kept.bound.is_finite(), "case {n}: on screen, one sample");
+            for coverage in [Coverage::Auto, Coverage::Spans] {
+                let mut band = Band::default();
+                band.reset(0, grid.rows, grid.cols, false, NONE);
+                let mut st = BandStats::default();
+                band.draw::<NoShade>(&grid, &s, 1, None, None, coverage, &mut st);
+                let most = band
+                    .id
+                    .iter()
+                    .zip(&band.depth)
+                    .filter(|(&i, _)| i == 1)
+                    .map(|(_, &z)| f64::from(z))
+                    .fold(f64::NEG_INFINITY, f64::max);
+                if most == f64::NEG_INFINITY {
+                    continue;
+                }
+                assert!(most <= kept.bound, "case {n}: {most} above {}", kept.bound);
+                checked += 1;
+                let top = v.iter().map(|t| t.inv_w).fold(0.0, f64::max);
+                tight += usize::from(kept.bound - top < 1e-4 * top);
+                slivers += usize::from(n % 2 == 0);
+            }
+        }
+        assert!(
+            checked > 4000 && tight > 2000 && slivers > 800,
+            "{checked} {tight} {slivers}"
+        );
+    }
+
+    /// [`Band::deferred_behind`] is sound (a triangle it calls behind
+    /// stores and ties nothing when drawn, in a band that cuts it too) and
+    /// not vacuous.
+    #[test]
+    fn deferred_triangles_proven_behind_store_and_tie_nothing() {
+        use crate::raster::defer;
+        let mut rnd = uniform(8);
+        let grid = Grid::new(43, 24, 1);
+        let (mut behind, mut drawn, mut ties) = (0, 0, 0);
+        for n in 0..6000 {
+            let mut tri = |size: f64, near: f64, depth: f64| {
+                let (cx, cy) = (rnd(40.0), rnd(22.0));
+                [0; 3].map(|_| ScreenVertex {
+                    x: SubPx::snap((cx + rnd(size)).min(43.0)),
+                    y: SubPx::snap((cy + rnd(size)).min(24.0)),
+                    inv_w: near + rnd(depth),
+                })
+            };
+            let mut band = Band::default();
+            band.reset(5, 11, grid.cols, false, NONE);
+            let mut st = BandStats::default();
+            let fronts: Vec<_> = (0..8)
+                .map(|_| tri([3.0, 12.0, 40.0][n % 3], 0.5, 0.5))
+                .collect();
+            for (i, f) in fronts.iter().enumerate() {
+                if let Some(f) = setup(f, &grid, 0) {
+                    band.draw::<NoShade>(&grid, &f, i as u32, None, None, Coverage::Auto, &mut st);
+                }
+            }
+            // Behind everything, a wall at depth 0.25 over the whole grid.
+            let wall = |x: f64, y: f64| ScreenVertex {
+                x: SubPx::snap(x),
+                y: SubPx::snap(y),
+                inv_w: 0.25,
+            };
+            for w in [
+                [wall(0.0, 0.0), wall(43.0, 0.0), wall(0.0, 24.0)],
+                [wall(43.0, 0.0), wall(43.0, 24.0), wall(0.0, 24.0)],
+            ] {
+                if let Some(w) = setup(&w, &grid, 0) {
+                    band.draw::<NoShade>(&grid, &w, 50, None, None, Coverage::Auto, &mut st);
+                }
+            }
+            // Every third candidate is a front pushed back by a hair, and
+            // every third a triangle a hair behind the wall (at 2^-20 to
+            // 2^-29 of its depth: as an f32, on it from 2^-25).
+            let v = match fronts.last() {
+                _ if n % 3 == 1 => {
+                    let k = 20 + (n / 3 % 10) as i32;
+                    tri([0.8, 2.5, 6.0, 20.0][n % 4], 0.0, 0.0).map(|p| ScreenVertex {
+                        inv_w: 0.25 * (1.0 - 2f64.powi(-k)),
+                        ..p
+                    })
+                }
+                Some(f) if n % 3 == 0 => {
+                    let k = 12 + (n / 3 % 19) as i32;
+                    f.map(|p| ScreenVertex {
+                        inv_w: p.inv_w * (1.0 - 2f64.powi(-k)),
+                        ..p
+                    })
+                }
+                _ => tri([0.8, 2.5, 6.0, 20.0][n % 4], 0.05, 0.75),
+            };
+            let Some(kept) = defer(&v, &grid, 99) else {
+                continue;
+            };
+            let proven = band.deferred_behind(&kept);
+            let Some(t) = kept.setup(&grid) else {
+                continue;
+            };
+            let mut plain = band.clone();
+            let tie = plain.draw_checking_ties(&grid, &t, 99, None, &mut BandStats::default());
+            if proven {
+                behind += 1;
+                assert!(!tie, "case {n}: behind, yet tied");
+                assert_eq!(plain.depth, band.depth, "case {n}: behind, yet stored");
+            } else {
+                drawn += 1;
+                ties += usize::from(tie);
+            }
+        }
+        assert!(
+            behind > 1000 && drawn > 1000 && ties > 200,
+            "{behind} behind, {drawn} drawn, {ties} ties"
+        );
     }
 
     /// [`Band::is_behind`] is sound (a triangle it calls behind stores
