@@ -1169,14 +1169,29 @@ impl Band {
         // The least depth of the samples (a NaN depth, which no write
         // stores, is passed over: no triangle could replace it anyway).
         let mut least = f32::INFINITY;
+        let mut lanes = f32x4::splat(f32::INFINITY);
+        // Rows of at most four samples as four lanes (those past the
+        // bounds +inf), where the band holds four samples from the row's
+        // first.
+        let keep = f32x4::from([0.0, 1.0, 2.0, 3.0]).simd_lt(f32x4::splat(len as f32));
         for r in first..first + count {
             let o = r * width + lo;
+            if let (true, Some(four)) = (len <= 4, self.depth.get(o..o + 4)) {
+                let row = f32x4::from([four[0], four[1], four[2], four[3]]);
+                // `fast_min` is `minps`: a NaN lane (never stored) is
+                // passed over as in the scalar loop below.
+                lanes = keep.select(row, lanes).fast_min(lanes);
+                continue;
+            }
             let Some(row) = self.depth.get(o..o + len) else {
                 return false;
             };
             for &z in row {
                 least = if z < least { z } else { least };
             }
+        }
+        for z in lanes.to_array() {
+            least = if z < least { z } else { least };
         }
         // `!(bound < d)` is never behind for a NaN bound.
         d.bound < f64::from(least)
