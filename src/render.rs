@@ -159,7 +159,10 @@ pub struct Stats {
     pub clipped: u64,
     /// Triangles outside the clip volume, or covering no sample.
     pub rejected: u64,
-    /// Triangles set up and drawn.
+    /// Triangles set up and drawn, and the back faces kept for the bands
+    /// ([`Options::hide_backs`]: those whose bounds hold a sample; whether
+    /// one covers a sample is found only if no band proves it hidden, so a
+    /// hidden one that covers none counts here, not as rejected).
     pub drawn: u64,
     /// Samples inside a triangle (depth tests).
     pub samples_tested: u64,
