@@ -22,6 +22,20 @@ pub const DEFAULT_MODEL_NAME: &str = "models/default.obj";
 /// frame on two cores).
 pub const MAX_THREADS: u64 = 256;
 
+/// Parses `--threads`: a whole number in `0..=MAX_THREADS`, the range
+/// named for any other number, negative or beyond 64 bits.
+fn threads_value(s: &str) -> std::result::Result<usize, String> {
+    match s.trim().parse::<i128>() {
+        Ok(n) if (0..=i128::from(MAX_THREADS)).contains(&n) => {
+            usize::try_from(n).map_err(|e| e.to_string())
+        }
+        Ok(_) => Err(format!("{s} is not in 0..={MAX_THREADS}")),
+        Err(_) => Err(format!(
+            "expected a whole number in 0..={MAX_THREADS} (0: all cores)"
+        )),
+    }
+}
+
 /// Why the command failed.
 #[derive(Debug)]
 pub enum Failure {
@@ -102,10 +116,10 @@ impl From<CullArg> for Cull {
 #[derive(Debug, Clone, Default, clap::Args)]
 pub struct Overrides {
     /// Image width in pixels (overrides the scene).
-    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=i64::from(MAX_SIZE)))]
+    #[arg(long, allow_negative_numbers = true, value_parser = clap::value_parser!(u32).range(1..=i64::from(MAX_SIZE)))]
     pub width: Option<u32>,
     /// Image height in pixels (overrides the scene).
-    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=i64::from(MAX_SIZE)))]
+    #[arg(long, allow_negative_numbers = true, value_parser = clap::value_parser!(u32).range(1..=i64::from(MAX_SIZE)))]
     pub height: Option<u32>,
     /// Shading mode (overrides the scene).
     #[arg(long, value_enum)]
@@ -114,7 +128,7 @@ pub struct Overrides {
     #[arg(long, value_enum)]
     pub cull: Option<CullArg>,
     /// Supersampling: N x N samples a pixel (overrides the scene).
-    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=i64::from(MAX_SAMPLES)))]
+    #[arg(long, allow_negative_numbers = true, value_parser = clap::value_parser!(u32).range(1..=i64::from(MAX_SAMPLES)))]
     pub samples: Option<u32>,
 }
 
@@ -154,7 +168,7 @@ pub enum Command {
         overrides: Overrides,
         /// Worker threads (also of --reference), at most 256 (default 0:
         /// all cores).
-        #[arg(long, default_value_t = 0, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(0..=MAX_THREADS))]
+        #[arg(long, allow_negative_numbers = true, default_value_t = 0, value_parser = threads_value)]
         threads: usize,
         /// Print frame counters after rendering.
         #[arg(long)]
@@ -175,7 +189,7 @@ pub enum Command {
         /// A scene file (.toml) or a Wavefront model (.obj).
         input: PathBuf,
         /// The pixel: column X, row Y (row 0 on top).
-        #[arg(long, value_name = "X,Y", value_parser = crate::explain::parse_pixel)]
+        #[arg(long, allow_hyphen_values = true, value_name = "X,Y", value_parser = crate::explain::parse_pixel)]
         pixel: (u32, u32),
         /// Settings that override the scene.
         #[command(flatten)]
@@ -190,10 +204,10 @@ pub enum Command {
         #[command(flatten)]
         overrides: Overrides,
         /// Frames to time (after 2 warm-up frames).
-        #[arg(long, default_value_t = 20, value_parser = clap::value_parser!(u32).range(1..=100_000))]
+        #[arg(long, allow_negative_numbers = true, default_value_t = 20, value_parser = clap::value_parser!(u32).range(1..=100_000))]
         frames: u32,
         /// Worker threads, at most 256 (default 0: all cores).
-        #[arg(long, default_value_t = 0, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(0..=MAX_THREADS))]
+        #[arg(long, allow_negative_numbers = true, default_value_t = 0, value_parser = threads_value)]
         threads: usize,
         /// Print one JSON object instead of text.
         #[arg(long)]
@@ -218,16 +232,16 @@ pub enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
         /// Frames to time per setting (after 2 warm-up frames).
-        #[arg(long, default_value_t = crate::tradeoff::DEFAULT_FRAMES, value_parser = clap::value_parser!(u32).range(1..=100_000))]
+        #[arg(long, allow_negative_numbers = true, default_value_t = crate::tradeoff::DEFAULT_FRAMES, value_parser = clap::value_parser!(u32).range(1..=100_000))]
         frames: u32,
         /// Image width in pixels (overrides the scene).
-        #[arg(long, value_parser = clap::value_parser!(u32).range(1..=i64::from(MAX_SIZE)))]
+        #[arg(long, allow_negative_numbers = true, value_parser = clap::value_parser!(u32).range(1..=i64::from(MAX_SIZE)))]
         width: Option<u32>,
         /// Image height in pixels (overrides the scene).
-        #[arg(long, value_parser = clap::value_parser!(u32).range(1..=i64::from(MAX_SIZE)))]
+        #[arg(long, allow_negative_numbers = true, value_parser = clap::value_parser!(u32).range(1..=i64::from(MAX_SIZE)))]
         height: Option<u32>,
         /// Samples a pixel side of the ground truth (fewer only for quick tests).
-        #[arg(long, default_value_t = crate::tradeoff::TRUTH_SAMPLES, value_parser = clap::value_parser!(u32).range(1..=i64::from(MAX_SAMPLES)))]
+        #[arg(long, allow_negative_numbers = true, default_value_t = crate::tradeoff::TRUTH_SAMPLES, value_parser = clap::value_parser!(u32).range(1..=i64::from(MAX_SAMPLES)))]
         truth_samples: u32,
     },
 }

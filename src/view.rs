@@ -34,7 +34,7 @@ pub struct ViewArgs {
     #[command(flatten)]
     pub overrides: Overrides,
     /// Run this many frames of the event loop, then exit (default: until closed).
-    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+    #[arg(long, allow_negative_numbers = true, value_parser = clap::builder::RangedI64ValueParser::<u64>::new().range(1..=1_000_000_000_000))]
     pub frames: Option<u64>,
     /// At exit, write the image the window showed (without the overlay) to this PNG.
     #[arg(long)]

@@ -903,6 +903,23 @@ fn flag_cases() -> Vec<Case> {
             vec!["m.obj", "--height", "0"],
             "invalid value '0' for '--height <HEIGHT>'",
         ),
+        // A negative value is the flag's invalid value, not an unexpected
+        // argument with a tip to write `-- -5` (which does not work).
+        flag_case(
+            "--width -5",
+            vec!["m.obj", "--width", "-5"],
+            "invalid value '-5' for '--width <WIDTH>': -5 is not in 1..=16384",
+        ),
+        flag_case(
+            "--samples -2",
+            vec!["m.obj", "--samples", "-2"],
+            "invalid value '-2' for '--samples <SAMPLES>'",
+        ),
+        flag_case(
+            "--threads negative",
+            vec!["m.obj", "--threads", "-1"],
+            "invalid value '-1' for '--threads <THREADS>': -1 is not in 0..=256",
+        ),
         flag_case(
             "--width not a number",
             vec!["m.obj", "--width", "wide"],
@@ -927,11 +944,6 @@ fn flag_cases() -> Vec<Case> {
             "--cull not a mode",
             vec!["m.obj", "--cull", "front"],
             "invalid value 'front' for '--cull <CULL>'",
-        ),
-        flag_case(
-            "--threads negative",
-            vec!["m.obj", "--threads", "-1"],
-            "unexpected argument '-1'",
         ),
         flag_case(
             "--threads not a number",

@@ -213,6 +213,74 @@ fn threads_above_256_is_a_usage_error_naming_the_flag() {
     }
 }
 
+/// A negative number is the flag's invalid value, naming the flag and its
+/// range, in every command: not clap's "unexpected argument" with a tip to
+/// write `-- -5`, which does not work.
+#[test]
+fn negative_flag_values_are_the_flags_invalid_values() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let cube = models("cube.obj");
+    let cases: &[(&[&str], &str, &str)] = &[
+        (
+            &["render", &cube, "--width", "-5"],
+            "'--width <WIDTH>'",
+            "1..=16384",
+        ),
+        (
+            &["render", &cube, "--height", "-1"],
+            "'--height <HEIGHT>'",
+            "1..=16384",
+        ),
+        (
+            &["render", &cube, "--samples", "-2"],
+            "'--samples <SAMPLES>'",
+            "1..=16",
+        ),
+        (
+            &["render", &cube, "--threads", "-1"],
+            "'--threads <THREADS>'",
+            "0..=256",
+        ),
+        (
+            &["bench", &cube, "--frames", "-3"],
+            "'--frames <FRAMES>'",
+            "1..=100000",
+        ),
+        (
+            &["bench", &cube, "--threads", "-8"],
+            "'--threads <THREADS>'",
+            "0..=256",
+        ),
+        (
+            &["view", &cube, "--frames", "-1"],
+            "'--frames <FRAMES>'",
+            "1..=1000000000000",
+        ),
+        (
+            &["view", &cube, "--frames", "0"],
+            "'--frames <FRAMES>'",
+            "1..=1000000000000",
+        ),
+        (
+            &["explain", &cube, "--pixel", "-3,4"],
+            "'--pixel <X,Y>'",
+            "non-negative",
+        ),
+    ];
+    for (args, flag, range) in cases {
+        let o = run(d, args);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(
+            err.contains(&format!("invalid value '{}' for {flag}", args[3]))
+                && err.contains(range)
+                && !err.contains("unexpected argument"),
+            "{args:?}: {err}"
+        );
+    }
+}
+
 #[test]
 fn the_reference_renders_on_the_threads_asked_for_and_the_same_bytes() {
     let dir = tempfile::tempdir().unwrap();
