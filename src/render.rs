@@ -92,9 +92,10 @@ pub struct Options {
     /// nothing else can be drawn, so the rest of the frame is the
     /// background. Else every sample.
     pub clear_touched: bool,
-    /// The direct flat path: back faces are kept unset (their vertices,
-    /// bounds and a bound on their depth: [`Deferred`]) and drawn after
-    /// every other triangle of the band, and one that is behind the depths
+    /// The direct flat path: back faces (but clipped ones, drawn in order)
+    /// are kept unset (their vertices, bounds and a bound on their depth:
+    /// [`Deferred`]) and drawn after every other triangle of the band, and
+    /// one that is behind the depths
     /// already there wherever it could cover a sample is skipped
     /// ([`Band::deferred_behind`], else set up and [`Band::is_behind`]);
     /// the others are drawn sample by sample, and a
@@ -1639,6 +1640,20 @@ impl<'a> ChunkJob<'a> {
             }
             if tv[0].code | tv[1].code | tv[2].code == 0 {
                 let sv = tv.map(|v| v.screen());
+                if self.defer_backs
+                    && !face.cull_back
+                    && signed_area2(sv.map(|t| t.x.0), sv.map(|t| t.y.0)) > 0
+                {
+                    // A back face is kept unset: most are hidden by the
+                    // front faces, which the band draws first. (A clipped
+                    // one is drawn in order: exact too, and rare.)
+                    if self.push_deferred(out, &sv, face.draw.slot) {
+                        st.drawn += 1;
+                    } else {
+                        st.rejected += 1;
+                    }
+                    continue;
+                }
                 // The attributes are made once the triangle is set up and
                 // not culled, and (gouraud, with `one_side`) for the side
                 // it shows only.
@@ -1750,9 +1765,25 @@ impl<'a> ChunkJob<'a> {
         out.attrs.extend_from_slice(&planes[..self.n_attrs]);
     }
 
+    /// Keeps a back face unset ([`Deferred`]) in `out`, binned; `false` if
+    /// it cannot cover a sample.
+    #[inline]
+    fn push_deferred(&self, out: &mut Chunk, sv: &[ScreenVertex; 3], tag: u32) -> bool {
+        let Some(kept) = defer(sv, self.grid, tag) else {
+            return false;
+        };
+        let (first, last) = self.bands_of(kept.rows);
+        let local = u32::try_from(out.deferred.len()).unwrap_or(u32::MAX);
+        for bin in &mut out.back_bins[first..=last] {
+            bin.push(local);
+        }
+        out.deferred.push(kept);
+        true
+    }
+
     /// The first and last band that sample rows `rows` (within the grid)
     /// reach.
-    #[inline]
+    #[inline(always)]
     fn bands_of(&self, rows: (i32, i32)) -> (usize, usize) {
         // Rows are within the grid, so not negative.
         let first = (rows.0.unsigned_abs() / self.band_sample_rows) as usize;
@@ -1774,24 +1805,6 @@ impl<'a> ChunkJob<'a> {
         attrs_over_w: impl FnOnce(bool, &[ScreenVertex; 3]) -> [[f64; ATTRS]; 3],
     ) -> bool {
         let draw = face.draw;
-        if self.defer_backs
-            && !face.cull_back
-            && signed_area2(sv.map(|t| t.x.0), sv.map(|t| t.y.0)) > 0
-        {
-            // A back face is kept unset: most are hidden by the front
-            // faces, which the band draws first.
-            let Some(kept) = defer(&sv, self.grid, draw.slot) else {
-                return false;
-            };
-            let (first, last) = self.bands_of(kept.rows);
-            let local = u32::try_from(out.deferred.len()).unwrap_or(u32::MAX);
-            for bin in &mut out.back_bins[first..=last] {
-                bin.push(local);
-            }
-            out.deferred.push(kept);
-            st.drawn += 1;
-            return true;
-        }
         let Some(s) = setup(&sv, self.grid, draw.slot) else {
             return false;
         };
