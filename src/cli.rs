@@ -294,7 +294,7 @@ where
             crate::explain::check_light(&loaded.scene, light)?;
             let output = output.unwrap_or_else(|| default_output(&input));
             crate::output::check_not_an_input(&output, &inputs)?;
-            crate::output::check_output_folder(&output)?;
+            crate::output::check_output_folder("--output", &output)?;
             if let Some(dir) = &terms {
                 // Before rendering, so that a bad folder leaves no image.
                 crate::output::make_folder("--terms", dir)?;

@@ -106,7 +106,7 @@ pub fn make_folder(flag: &str, dir: &Path) -> Result<()> {
 /// goes into exists. So a long render is not lost to a typo, and the
 /// message names the flag and the missing folder (writing would say only
 /// "No such file or directory" or "Not a directory").
-pub fn check_output_folder(output: &Path) -> Result<()> {
+pub fn check_output_folder(flag: &str, output: &Path) -> Result<()> {
     let text = output.as_os_str().to_string_lossy();
     let folder = output
         .parent()
@@ -130,7 +130,7 @@ pub fn check_output_folder(output: &Path) -> Result<()> {
         return Ok(());
     };
     Err(Error::Flag {
-        flag: "--output".into(),
+        flag: flag.into(),
         message,
     })
 }

@@ -40,7 +40,7 @@ pub struct ViewArgs {
     #[arg(long)]
     pub screenshot: Option<PathBuf>,
     /// Scripted key presses, one per frame, e.g. "2 right right +" (see docs/window.md).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub keys: Option<String>,
     /// At exit, print the final size, modes, camera and lights to stdout as scene TOML.
     #[arg(long)]
@@ -78,6 +78,10 @@ pub fn main(args: &ViewArgs) -> Result<()> {
         Some(script) => parse_keys(script)?,
         None => Vec::new(),
     };
+    // A screenshot that cannot be written is said before the window opens.
+    if let Some(path) = &args.screenshot {
+        crate::output::check_output_folder("--screenshot", path)?;
+    }
     let mut loaded = match &args.input {
         Some(path) => Loaded::from_path(path)?,
         None => crate::cli::default_model()?,
@@ -857,6 +861,8 @@ pub fn state_toml(scene: &Scene) -> String {
     let _ = writeln!(s, "shading = \"{}\"", scene.shading.name());
     let _ = writeln!(s, "cull = \"{}\"", scene.cull.name());
     let _ = writeln!(s, "samples = {}", scene.samples);
+    let _ = writeln!(s, "background = {}", v3(scene.background));
+    let _ = writeln!(s, "ambient = {}", v3(scene.ambient));
     let _ = writeln!(s, "\n[camera]");
     let _ = writeln!(s, "eye = {}", v3(c.eye));
     let _ = writeln!(s, "target = {}", v3(c.target));
@@ -1190,7 +1196,12 @@ mod tests {
 
     #[test]
     fn state_toml_reads_back_to_the_same_scene() {
-        let base = Scene::default();
+        // A scene's own background and ambient light are part of the state.
+        let base = Scene {
+            background: Vec3::new(0.1, 0.25, 0.3),
+            ambient: Vec3::new(0.05, 0.5, 0.7),
+            ..Scene::default()
+        };
         let mut s = ViewState::new(&base);
         s.apply_keys(&parse_keys("2 right right + l c").unwrap());
         let scene = s.scene(&base, 64, 48, Quality::Full);
@@ -1198,6 +1209,10 @@ mod tests {
         let back = Scene::parse(&text, Path::new("state.toml"), Path::new("")).unwrap();
         assert_eq!(back.camera, scene.camera);
         assert_eq!(back.lights, scene.lights);
+        assert_eq!(
+            (back.background, back.ambient),
+            (base.background, base.ambient)
+        );
         assert_eq!(
             (
                 back.width,

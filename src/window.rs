@@ -151,18 +151,20 @@ pub fn run(loaded: &Loaded, plan: &Plan) -> Result<()> {
         wayland,
     };
     viewer.event_loop(&mut window)?;
-    // Step 3: what the window showed last, and the state it shows.
+    // Step 3: what the window showed last, and the state it shows (the
+    // state even if the image cannot be written).
+    let mut written = Ok(());
     if let Some(path) = &plan.screenshot {
         viewer.ensure_full();
         if window.is_open() {
             viewer.present(&mut window)?;
         }
-        viewer.write_frame(path)?;
+        written = viewer.write_frame(path);
     }
     if plan.print_state {
         stdout!("{}", state_toml(&viewer.frame_scene(Quality::Full)));
     }
-    Ok(())
+    written
 }
 
 impl Viewer<'_> {
@@ -298,8 +300,16 @@ impl Viewer<'_> {
             if screenshot {
                 self.ensure_full();
                 let path = screenshot_path(Path::new("."), &self.plan.stem);
-                self.write_frame(&path)?;
-                self.message = Some((format!("saved {}", path.display()), now));
+                // A screenshot that cannot be written is said, in the
+                // overlay and on stderr; the window goes on.
+                let said = match self.write_frame(&path) {
+                    Ok(()) => format!("saved {}", path.display()),
+                    Err(e) => {
+                        stderrln!("scanline: error: {e}");
+                        format!("not saved: {e}")
+                    }
+                };
+                self.message = Some((said, now));
                 present = true;
             }
             if self
@@ -336,7 +346,8 @@ impl Viewer<'_> {
         let scene = self.frame_scene(Quality::Full);
         match crate::explain::explain_pixel(&scene, &self.world, px, py) {
             Ok(trace) => {
-                stdoutln!("{trace}");
+                // To stderr: stdout is `--print-state`'s scene file.
+                stderrln!("{trace}");
                 self.message = Some((
                     format!(
                         "pixel {px},{py}: I = ({:.3}, {:.3}, {:.3}) -> {:?}",

@@ -281,6 +281,40 @@ fn negative_flag_values_are_the_flags_invalid_values() {
     }
 }
 
+/// `view`'s arguments are read before a window is needed: a key script that
+/// starts with `-` (zoom out) is a script, not an unknown flag, and a
+/// `--screenshot` into a missing folder is refused before the window opens.
+#[test]
+fn view_takes_a_script_starting_with_minus_and_checks_the_screenshot_folder() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let cube = models("cube.obj");
+    let no_display = |args: &[&str]| {
+        Command::new(env!("CARGO_BIN_EXE_scanline"))
+            .current_dir(d)
+            .args(args)
+            .env("DISPLAY", ":65000")
+            .env_remove("WAYLAND_DISPLAY")
+            .output()
+            .expect("runs")
+    };
+    for keys in ["- -", "-,+", "- left"] {
+        let o = no_display(&["view", &cube, "--frames", "2", "--keys", keys]);
+        let err = stderr(&o);
+        // Without a display the window cannot open (exit 1); the script
+        // itself was taken.
+        assert_eq!(o.status.code(), Some(1), "{keys}: {err}");
+        assert!(err.contains("window"), "{keys}: {err}");
+    }
+    let o = no_display(&["view", &cube, "--screenshot", "missing/shot.png"]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("--screenshot") && err.contains("missing"),
+        "{err}"
+    );
+}
+
 #[test]
 fn the_reference_renders_on_the_threads_asked_for_and_the_same_bytes() {
     let dir = tempfile::tempdir().unwrap();

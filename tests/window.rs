@@ -277,6 +277,47 @@ fn p_writes_a_screenshot_named_after_the_model_and_q_quits() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// A P screenshot that cannot be written (the current folder is /proc) is
+/// said and the window goes on: the next key still acts, and the final
+/// `--screenshot` and `--print-state` are written.
+#[cfg(target_os = "linux")]
+#[test]
+fn a_screenshot_that_cannot_be_written_does_not_end_the_window() {
+    let Some(display) = display("a_screenshot_that_cannot_be_written_does_not_end_the_window")
+    else {
+        return;
+    };
+    let dir = temp_dir("p-fails");
+    let cube = model("cube.obj");
+    let shot = dir.join("final.png");
+    let out = scanline(
+        Path::new("/proc"),
+        Some(&display.name),
+        &[
+            "view",
+            cube.to_str().unwrap(),
+            "--width",
+            "64",
+            "--height",
+            "48",
+            "--frames",
+            "4",
+            "--keys",
+            "p 2",
+            "--screenshot",
+            shot.to_str().unwrap(),
+            "--print-state",
+        ],
+    );
+    let state = ok(&out, "scanline view --keys 'p 2' in /proc");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("cube-view-001.png"), "{stderr}");
+    assert!(shot.exists(), "the final screenshot is written: {stderr}");
+    // The key after the failed screenshot acted.
+    assert!(state.contains("shading = \"faceted\""), "{state}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 #[test]
 fn without_a_display_view_says_so_and_exits_1() {
     let dir = temp_dir("nodisplay");
