@@ -372,3 +372,114 @@ fn back_faces_drawn_last_keep_ties_and_show_insides() {
     );
     assert!(no_backs != fast, "the tube's inside shows");
 }
+
+/// Back faces drawn last at depths outside f32's normal range: a depth
+/// `1/w` beyond f32 (the eye 1e-39 from a double-sided surface: every
+/// depth is +inf and ties, the earlier face must win) and subnormal
+/// depths (w ~ 2e38, where a gradient's rounding is absolute, up to half
+/// of 2^-149 a pixel): [`Options::hide_backs`] must not change a byte.
+#[test]
+fn back_faces_drawn_last_at_overflowing_and_subnormal_depths() {
+    let mtl = "newmtl red\nKa 0.5 0 0\nKd 0 0 0\nKs 0 0 0\nNs 1\nnewmtl green\nKa 0 0.5 0\nKd 0 0 0\nKs 0 0 0\nNs 1\n";
+    let f32s = |v: [f64; 3]| format!("v {:?} {:?} {:?}\n", v[0] as f32, v[1] as f32, v[2] as f32);
+    let cases = [
+        // (width, height, near, far, [B's three (px, py, w)], F's w, faces)
+        {
+            let w = 1e-39;
+            (
+                40u32,
+                30u32,
+                "1e-42",
+                "1.0",
+                [(10.0, 5.0, w), (30.0, 5.0, w), (30.0, 25.0, w)],
+                w,
+                "usemtl green\nf 1 2 3\nusemtl red\nf 4 5 6 7\n",
+            )
+        },
+        {
+            let ulp = 2f64.powi(-149);
+            let m = 1.0 / 2e38;
+            let v0 = m - 0.7 * 280.0 * ulp;
+            (
+                320,
+                240,
+                "1e30",
+                "3e38",
+                [
+                    (20.0, 20.0, 1.0 / v0),
+                    (300.0, 20.0, 1.0 / m),
+                    (300.0, 220.0, 1.0 / m),
+                ],
+                1.0 / (m + 30.0 * ulp),
+                "usemtl red\nf 4 5 6 7\nusemtl green\nf 1 2 3\n",
+            )
+        },
+        // Every 1/w finite in f32 (at most 1.46e38), but the plane on the
+        // anchor's column, `v0 + b (py - y0)`, overflows: +inf at two
+        // samples, in front of the quad at 3.3e38.
+        (
+            282,
+            151,
+            "1e-42",
+            "1.0",
+            [
+                (50560.0 / 256.0, 3456.0 / 256.0, 1.0 / 1.3932437373745116e38),
+                (
+                    64384.0 / 256.0,
+                    31104.0 / 256.0,
+                    1.0 / 1.3079672027630226e38,
+                ),
+                (
+                    57216.0 / 256.0,
+                    18048.0 / 256.0,
+                    1.0 / 1.4592756825163127e38,
+                ),
+            ],
+            1.0 / 3.3e38,
+            "usemtl red\nf 4 5 6 7\nusemtl green\nf 1 2 3\n",
+        ),
+    ];
+    for (width, height, near, far, back, front_w, faces) in cases {
+        let (wf, hf) = (f64::from(width), f64::from(height));
+        let at = |px: f64, py: f64, w: f64| {
+            [
+                (2.0 * px / wf - 1.0) * w * wf / hf,
+                (1.0 - 2.0 * py / hf) * w,
+                -w,
+            ]
+        };
+        let mut obj = String::from("mtllib m.mtl\n");
+        for (px, py, w) in back {
+            obj += &f32s(at(px, py, w));
+        }
+        for (px, py) in [
+            (-5.0, -5.0),
+            (-5.0, hf + 5.0),
+            (wf + 5.0, hf + 5.0),
+            (wf + 5.0, -5.0),
+        ] {
+            obj += &f32s(at(px, py, front_w));
+        }
+        obj += faces;
+        let scene = format!(
+            "width = {width}\nheight = {height}\nshading = \"flat\"\ncull = \"none\"\nambient = [1, 1, 1]\n\
+             [camera]\neye = [0, 0, 0]\ntarget = [0, 0, -1]\nfov_y_deg = 90.0\nnear = {near}\nfar = {far}\n\
+             [[model]]\npath = \"m.obj\"\nfit = false\n"
+        );
+        let dir = SceneDir::new(&[("m.obj", &obj), ("m.mtl", mtl), ("s.toml", &scene)]);
+        let loaded = dir.load("s.toml");
+        let world = scanline::render::World::new(&loaded, false);
+        let (fast, _) = scanline::render::render_world(&loaded.scene, &world, &Options::default());
+        let (plain, _) =
+            scanline::render::render_world(&loaded.scene, &world, &Options::NO_SHORTCUTS);
+        let green = plain.rgb.chunks(3).filter(|p| p[1] > 0).count();
+        assert!(
+            green > 0,
+            "{width}x{height}: the back face shows in draw order"
+        );
+        assert!(
+            fast == plain,
+            "{width}x{height}: hiding back faces changed the image"
+        );
+    }
+}

@@ -230,8 +230,14 @@ impl Deferred {
 /// in pixels, `|a| <= 2 D H / |det|` and `|b| <= 2 D W / |det|` (Cramer's
 /// rule, `det` the doubled area in square pixels), and `|px - x0| <= W`,
 /// `|py - y0| <= H` inside it. So every depth is below
-/// `m + 2^-19 (max |1/w| + 4 D W H / |det|)`, eight times the error. A
-/// non-finite value makes the bound NaN or `+inf`: never below a depth.
+/// `m + 2^-19 (max |1/w| + 4 D W H / |det|)`, eight times the error, for
+/// normal `f32` values. A subnormal value rounds by up to half of 2^-149
+/// absolutely (`a`'s and `b`'s then scaled by up to `W` and `H`), so
+/// `(W + H + 8) 2^-149` is added; and where a value or an intermediate
+/// could pass half of `f32::MAX` (an infinite depth, which no finite bound
+/// is above) the bound is `+inf`. A non-finite value makes the bound NaN
+/// or `+inf`: never below a depth. (Both found by a sweep at depths beyond
+/// 1e36 and below 3e-38: `determinism::back_faces_drawn_last_at_overflowing_and_subnormal_depths`.)
 #[inline(always)]
 pub fn defer(v: &[ScreenVertex; 3], grid: &Grid, tag: u32) -> Option<Deferred> {
     let s = i64::from(grid.samples);
@@ -255,8 +261,26 @@ pub fn defer(v: &[ScreenVertex; 3], grid: &Grid, tag: u32) -> Option<Deferred> {
         // Exact: on screen, `area2` is below 2^45.
         #[allow(clippy::cast_precision_loss)]
         let det = area2.unsigned_abs() as f64 / 65536.0;
-        let slope = 4.0 * (most - least) * extent(x) * extent(y) / det;
-        most + (size + slope) * (1.0 / f64::from(1u32 << 19))
+        let (w, h) = (extent(x), extent(y));
+        let slope = 4.0 * (most - least) * w * h / det;
+        // The relative error terms above hold for normal f32 values only:
+        // a subnormal `v0`, `a`, `b` or product is rounded by up to half
+        // of 2^-149 absolutely, `a`'s and `b`'s errors then scaled by up to
+        // `W` and `H`. And a depth or gradient beyond f32's range gives an
+        // infinite depth, which no finite bound is above.
+        // The intermediate `v0 + b (py - y0)` (the plane on the anchor's
+        // column, outside the triangle) and the products are at most
+        // `size + slope`, and the gradients at most `grad`: a bound is
+        // made only where none of them can overflow f32.
+        let tiny = f64::from(f32::from_bits(1));
+        let bound = most + (size + slope) * (1.0 / f64::from(1u32 << 19)) + (w + h + 8.0) * tiny;
+        let grad = 2.0 * (most - least) * w.max(h) / det;
+        let limit = f64::from(f32::MAX) / 2.0;
+        if (size + slope) < limit && grad < limit {
+            bound
+        } else {
+            f64::INFINITY
+        }
     } else {
         f64::INFINITY
     };

@@ -66,7 +66,13 @@ impl Plane {
         let (sa, sb) = (b * (f64::from(y.0) - y0), b * (f64::from(y.1) - y0));
         let most = v0 + ta.max(tb) + sa.max(sb);
         let size = v0.abs() + ta.abs().max(tb.abs()) + sa.abs().max(sb.abs());
-        most + size * (1.0 / f64::from(1u32 << 18))
+        // Every intermediate of the f32 evaluation is at most `size`: past
+        // half of f32's range one may overflow to infinity. And a subnormal
+        // result is rounded by up to half of 2^-149, not relatively.
+        if size.is_nan() || size >= f64::from(f32::MAX) / 2.0 {
+            return f64::INFINITY;
+        }
+        most + size * (1.0 / f64::from(1u32 << 18)) + 4.0 * f64::from(f32::from_bits(1))
     }
 }
 
