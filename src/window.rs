@@ -129,6 +129,8 @@ pub fn run(loaded: &Loaded, plan: &Plan) -> Result<()> {
     let base = &loaded.scene;
     let mut window = open_window(&plan.title, base.width, base.height)?;
     window.set_target_fps(TARGET_FPS);
+    let presses = Presses::default();
+    window.set_input_callback(Box::new(presses.clone()));
     let wayland = window
         .window_handle()
         .is_ok_and(|h| matches!(h.as_raw(), raw_window_handle::RawWindowHandle::Wayland(_)));
@@ -150,7 +152,7 @@ pub fn run(loaded: &Loaded, plan: &Plan) -> Result<()> {
         buffer: Vec::new(),
         wayland,
     };
-    viewer.event_loop(&mut window)?;
+    viewer.event_loop(&mut window, &presses)?;
     // Step 3: what the window showed last, and the state it shows (the
     // state even if the image cannot be written).
     let mut written = Ok(());
@@ -168,7 +170,7 @@ pub fn run(loaded: &Loaded, plan: &Plan) -> Result<()> {
 }
 
 impl Viewer<'_> {
-    fn event_loop(&mut self, window: &mut Window) -> Result<()> {
+    fn event_loop(&mut self, window: &mut Window, presses: &Presses) -> Result<()> {
         let mut frame_no: u64 = 0;
         let mut last_motion: Option<Instant> = None;
         let mut last_present = Instant::now();
@@ -190,12 +192,24 @@ impl Viewer<'_> {
             if let Some(a) = scripted.copied().and_then(action_for) {
                 effects.push(self.state.apply(a));
             }
-            // Camera keys repeat while held; the toggles act once a press.
+            // Every press counts once, from minifb's input callback (a tap
+            // released before this frame too, which its held-key state
+            // loses); a held camera key repeats, at minifb's repeat rate
+            // (its repeats: pressed with repeat, not as a first press).
             let first_presses = window.get_keys_pressed(KeyRepeat::No);
-            for k in window.get_keys_pressed(KeyRepeat::Yes) {
+            let repeats = window
+                .get_keys_pressed(KeyRepeat::Yes)
+                .into_iter()
+                .filter(|k| !first_presses.contains(k));
+            for (k, repeat) in presses
+                .take()
+                .into_iter()
+                .map(|k| (k, false))
+                .chain(repeats.map(|k| (k, true)))
+            {
                 let Some(key) = key_of(k) else { continue };
                 let Some(a) = action_for(key) else { continue };
-                if key.moves_camera() || first_presses.contains(&k) {
+                if key.moves_camera() || !repeat {
                     effects.push(self.state.apply(a));
                     moved |= key.moves_camera();
                 }
@@ -495,6 +509,52 @@ fn window_size(window: &Window) -> (u32, u32) {
 }
 
 /// minifb's keys -> the preview's.
+/// The key presses minifb reports as they happen (its input callback): a
+/// key pressed and released between two updates, which its held-key state
+/// loses, is kept. A key's press counts once until it is released: the
+/// display's auto-repeat presses it again while held, and where the display
+/// cannot say so (Xvfb) it sends a release and a press together, so a
+/// release counts only when no press of the key follows it before the next
+/// update.
+#[derive(Clone, Default)]
+struct Presses(std::rc::Rc<std::cell::RefCell<PressLog>>);
+
+#[derive(Default)]
+struct PressLog {
+    down: Vec<minifb::Key>,
+    released: Vec<minifb::Key>,
+    pressed: Vec<minifb::Key>,
+}
+
+impl Presses {
+    /// The presses since the last call.
+    fn take(&self) -> Vec<minifb::Key> {
+        let mut log = self.0.borrow_mut();
+        let released = std::mem::take(&mut log.released);
+        log.down.retain(|k| !released.contains(k));
+        std::mem::take(&mut log.pressed)
+    }
+}
+
+impl minifb::InputCallback for Presses {
+    fn add_char(&mut self, _: u32) {}
+
+    fn set_key_state(&mut self, key: minifb::Key, down: bool) {
+        let mut log = self.0.borrow_mut();
+        if down {
+            if let Some(i) = log.released.iter().position(|&k| k == key) {
+                // An auto-repeat's release and press: still held.
+                log.released.swap_remove(i);
+            } else if !log.down.contains(&key) {
+                log.down.push(key);
+                log.pressed.push(key);
+            }
+        } else if log.down.contains(&key) && !log.released.contains(&key) {
+            log.released.push(key);
+        }
+    }
+}
+
 fn key_of(key: minifb::Key) -> Option<Key> {
     use minifb::Key as K;
     Some(match key {
