@@ -1791,7 +1791,7 @@ mod tests {
         use crate::raster::defer;
         let mut rnd = uniform(31);
         let grid = Grid::new(61, 37, 1);
-        let (mut checked, mut tight, mut slivers) = (0, 0, 0);
+        let (mut checked, mut tight, mut slivers, mut extreme) = (0, 0, 0, 0);
         for n in 0..6000 {
             let size = [1.5, 4.0, 12.0, 60.0][n % 4];
             let (cx, cy) = (rnd(56.0) + 2.0, rnd(32.0) + 2.0);
@@ -1836,6 +1836,13 @@ mod tests {
                 v[1].inv_w = v[0].inv_w;
                 v[2].inv_w = v[0].inv_w * 0.01;
             }
+            // Every fifth at a depth scale where f32 is subnormal or near
+            // its largest value (an eye 1e-38 from the surface, or 1e38
+            // away).
+            let scale = [1.0, 1e-40, 3e-39, 1e37, 1.5e38][n % 5];
+            for t in &mut v {
+                t.inv_w *= scale;
+            }
             let Some(kept) = defer(&v, &grid, 5) else {
                 assert!(
                     setup(&v, &grid, 5).is_none(),
@@ -1847,7 +1854,10 @@ mod tests {
             let Some(s) = kept.setup(&grid) else {
                 continue;
             };
-            assert!(kept.bound.is_finite(), "case {n}: on screen, one sample");
+            assert!(
+                kept.bound.is_finite() || scale > 1.0,
+                "case {n}: on screen, one sample"
+            );
             for coverage in [Coverage::Auto, Coverage::Spans] {
                 let mut band = Band::default();
                 band.reset(0, grid.rows, grid.cols, false, NONE);
@@ -1867,12 +1877,13 @@ mod tests {
                 checked += 1;
                 let top = v.iter().map(|t| t.inv_w).fold(0.0, f64::max);
                 tight += usize::from(kept.bound - top < 1e-4 * top);
+                extreme += usize::from(scale != 1.0 && kept.bound.is_finite());
                 slivers += usize::from(n % 2 == 0);
             }
         }
         assert!(
-            checked > 4000 && tight > 2000 && slivers > 800,
-            "{checked} {tight} {slivers}"
+            checked > 4000 && tight > 400 && slivers > 800 && extreme > 1500,
+            "{checked} {tight} {slivers} {extreme}"
         );
     }
 
