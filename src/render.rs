@@ -95,10 +95,9 @@ pub struct Options {
     /// The direct flat path: back faces (but clipped ones, drawn in order)
     /// are kept unset (their vertices, bounds and a bound on their depth:
     /// [`Deferred`]) and drawn after every other triangle of the band, and
-    /// one that is behind the depths
-    /// already there wherever it could cover a sample is skipped
-    /// ([`Band::deferred_behind`], else set up and [`Band::is_behind`]);
-    /// the others are drawn sample by sample, and a
+    /// one that is behind the depths already there wherever it could cover
+    /// a sample is skipped ([`Band::deferred_behind`], else set up and
+    /// [`Band::is_behind`]); the others are drawn sample by sample, and a
     /// depth tie with a sample already drawn (which the draw order decides)
     /// makes the frame be drawn again in order with this off. Else every
     /// triangle in draw order.
