@@ -227,7 +227,7 @@ impl Mesh {
                     });
                 }
                 "usemtl" => {
-                    let name = content.trim_start()[keyword.len()..].trim().to_string();
+                    let name = name_of(raw, content, keyword);
                     current_material = if name.is_empty() {
                         0
                     } else if let Some(&slot) = material_slot.get(&name) {
@@ -391,6 +391,20 @@ impl Mesh {
     }
 }
 
+/// The material name a `usemtl` or `newmtl` line gives: the rest of the
+/// line after the keyword, `#` included. 3ds Max names materials
+/// `Material #25`, and tobj keeps such a name whole; a `#` elsewhere starts
+/// a comment. A line continued with a backslash keeps its comment-free pieces.
+fn name_of(raw: &str, content: &str, keyword: &str) -> String {
+    let line = if raw.starts_with(content) && !content.trim_end().ends_with('\\') {
+        raw
+    } else {
+        content
+    };
+    let rest = line.trim_start();
+    rest.get(keyword.len()..).unwrap_or("").trim().to_string()
+}
+
 /// A file's lines: ended by LF or CRLF, or (a file with no LF at all, as
 /// classic Mac OS wrote them) by CR.
 fn lines_of(text: &str) -> Box<dyn Iterator<Item = &str> + '_> {
@@ -527,7 +541,7 @@ fn parse_mtl(
             continue;
         };
         if keyword == "newmtl" {
-            let name = content.trim_start()[keyword.len()..].trim().to_string();
+            let name = name_of(raw, content, keyword);
             // A name defined again replaces its first definition whole (as
             // tobj and most loaders do), with a warning.
             let fresh = MtlEntry {
@@ -548,8 +562,9 @@ fn parse_mtl(
         // is an error, whatever the statement. A texture map's options
         // (`-o`, `-s`, `-t` offsets, `-mm` base) are signed by the format,
         // so there only a non-finite one is; its last word is the file.
-        let map =
-            keyword.starts_with("map_") || matches!(keyword, "bump" | "disp" | "decal" | "refl");
+        // (`norm` is the PBR extension's normal map.)
+        let map = keyword.starts_with("map_")
+            || matches!(keyword, "bump" | "disp" | "decal" | "refl" | "norm");
         let n = words.clone().count();
         for w in words
             .clone()
@@ -1017,6 +1032,31 @@ mod tests {
             .warnings
             .iter()
             .any(|w| w.0.contains("`nothere` is not defined")));
+    }
+
+    /// 3ds Max names materials `Material #25`: the `#` of a `usemtl` or
+    /// `newmtl` name is part of it (as tobj reads it), not a comment, so
+    /// two such materials stay two. The PBR normal map `norm` takes signed
+    /// options as the other maps do.
+    #[test]
+    fn material_names_keep_a_hash_and_norm_takes_signed_options() {
+        let obj = "mtllib a.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\n\
+                   usemtl Material #25\nf 1 2 3\nusemtl Material #26\nf 2 4 3\n";
+        let mtl = "newmtl Material #25\nKd 1 0 0\nnewmtl Material #26\nKd 0 0 1\n\
+                   norm -o -0.5 0 0 -bm -1 n.png\n";
+        let m = parse_with(obj, Some(mtl)).unwrap();
+        assert_eq!(m.materials.len(), 3, "{:?}", m.materials);
+        assert_eq!(
+            (m.materials[1].kd, m.materials[2].kd),
+            (Vec3::new(1.0, 0.0, 0.0), Vec3::new(0.0, 0.0, 1.0))
+        );
+        assert!(
+            !m.warnings
+                .iter()
+                .any(|w| w.0.contains("again") || w.0.contains("not defined")),
+            "{:?}",
+            m.warnings
+        );
     }
 
     #[test]
