@@ -175,7 +175,11 @@ pub fn prepare_with(
         };
         let face_index = u32::try_from(f).unwrap_or(u32::MAX);
         if !face.is_degenerate() {
-            for t in triangulate(&pts, normal) {
+            let model: Vec<Vec3> = mesh.corners[first..first + poly.count as usize]
+                .iter()
+                .map(|c| mesh.positions[c.position as usize])
+                .collect();
+            for t in triangulate_polygon(&pts, &model, normal) {
                 triangles.push(WorldTriangle {
                     face: face_index,
                     corners: t.map(|k| poly.first + k),
@@ -396,6 +400,32 @@ pub fn triangulate(pts: &[DVec3], n: DVec3) -> Vec<[u32; 3]> {
         return (1..count32 - 1).map(|k| [0, k, k + 1]).collect();
     }
     ear_clip(pts, n, tree.unwrap_or_else(|| VertexTree::new(pts)))
+}
+
+/// [`triangulate`] of a face's polygon after dropping each corner at the
+/// same model position as the corner before it (a vertex repeated in a
+/// row: an exporter's duplicate, or distinct points that the model's `f32`
+/// positions made equal, as on a small cap placed millions away). Such a
+/// corner bounds nothing, but its zero-area corners would leave ear
+/// clipping without an ear and cut triangles outside the polygon. Corner
+/// 0 is kept, so the fan is anchored where SCENE.md anchors it; a polygon
+/// with no repeat is triangulated as it is.
+pub fn triangulate_polygon(pts: &[DVec3], model: &[Vec3], n: DVec3) -> Vec<[u32; 3]> {
+    let mut keep: Vec<u32> = (0..model.len())
+        .filter(|&i| i == 0 || model[i] != model[i - 1])
+        .filter_map(|i| u32::try_from(i).ok())
+        .collect();
+    while keep.len() > 1 && keep.last().is_some_and(|&i| model[i as usize] == model[0]) {
+        keep.pop();
+    }
+    if keep.len() == pts.len() {
+        return triangulate(pts, n);
+    }
+    let kept: Vec<DVec3> = keep.iter().map(|&i| pts[i as usize]).collect();
+    triangulate(&kept, n)
+        .into_iter()
+        .map(|t| t.map(|k| keep[k as usize]))
+        .collect()
 }
 
 /// Whether no vertex j (other than 0, k, k+1) can lie in or on fan triangle
@@ -1341,6 +1371,62 @@ pub(crate) mod tests {
                 a / 2.0
             })
             .sum()
+    }
+
+    /// A vertex repeated in a row (an exporter's duplicate, or points the
+    /// model's f32 positions made equal) is left out of the triangulation:
+    /// the polygon's triangles are those of the polygon without the
+    /// repeats, in the same positions, inside it and turning its way.
+    /// (Without it, the concave quad `A B B D C C` got its notch filled;
+    /// the reference leaves the repeats out by its own code.)
+    #[test]
+    fn a_vertex_repeated_in_a_row_is_left_out_of_the_triangulation() {
+        let quad = [d(0.5, 0.75), d(0.75, 0.625), d(1.0, 0.0), d(0.75, 0.5)];
+        let star: Vec<DVec3> = (0..10)
+            .map(|i| {
+                let r = if i % 2 == 0 { 1.0 } else { 0.4 };
+                let a = f64::from(i) * std::f64::consts::PI / 5.0 + 0.3;
+                d(r * a.cos(), r * a.sin())
+            })
+            .collect();
+        for mut plain in [quad.to_vec(), star] {
+            // Counter-clockwise, as `check_cover` measures.
+            if face_normal(&plain).z < 0.0 {
+                plain.reverse();
+            }
+            let n = face_normal(&plain);
+            let want: Vec<[DVec3; 3]> = triangulate(&plain, n)
+                .iter()
+                .map(|t| t.map(|k| plain[k as usize]))
+                .collect();
+            // Repeats in a row, at the start, the end and across the wrap.
+            for repeats in [vec![1, 3], vec![0], vec![plain.len() - 1], vec![0, 2, 2]] {
+                let mut pts = Vec::new();
+                for (i, &p) in plain.iter().enumerate() {
+                    pts.push(p);
+                    for _ in repeats.iter().filter(|&&r| r == i) {
+                        pts.push(p);
+                    }
+                }
+                let model: Vec<Vec3> = pts.iter().map(|p| p.as_vec3()).collect();
+                let tris = triangulate_polygon(&pts, &model, n);
+                let got: Vec<[DVec3; 3]> =
+                    tris.iter().map(|t| t.map(|k| pts[k as usize])).collect();
+                assert_eq!(got, want, "repeats {repeats:?}");
+                let area = check_cover(&pts, &tris);
+                assert!((area - check_cover(&plain, &triangulate(&plain, n))).abs() < 1e-12);
+                // The plain triangulation of the repeats is what went wrong.
+                if repeats == [1, 3] && plain.len() == 4 {
+                    assert_ne!(
+                        triangulate(&pts, n)
+                            .iter()
+                            .map(|t| t.map(|k| pts[k as usize]))
+                            .collect::<Vec<_>>(),
+                        want
+                    );
+                }
+            }
+        }
     }
 
     #[test]

@@ -182,11 +182,29 @@ pub fn build_faces(spec: &ModelSpec, mesh: &Mesh, vertex_normals: bool) -> Vec<F
             let normal = face_normal(&positions);
             let unit_normal = unit_or_zero(normal);
             let centroid = positions.iter().sum::<DVec3>() / positions.len() as f64;
-            // A face with a zero normal covers nothing.
-            let triangles = if unit_normal == DVec3::ZERO {
+            // A face with a zero normal covers nothing. A corner at the
+            // model position of the one before it (a vertex repeated in a
+            // row) bounds nothing and is left out of the triangulation,
+            // corner 0 kept (it anchors the fan).
+            let model: Vec<glam::Vec3> = mesh
+                .corners_of(poly)
+                .iter()
+                .map(|c| mesh.positions[c.position as usize])
+                .collect();
+            let mut keep: Vec<usize> = (0..model.len())
+                .filter(|&i| i == 0 || model[i] != model[i - 1])
+                .collect();
+            while keep.len() > 1 && model[keep[keep.len() - 1]] == model[0] {
+                keep.pop();
+            }
+            let triangles = if unit_normal == DVec3::ZERO || keep.len() < 3 {
                 Vec::new()
             } else {
-                triangulate(&positions, normal)
+                let kept: Vec<DVec3> = keep.iter().map(|&i| positions[i]).collect();
+                triangulate(&kept, normal)
+                    .into_iter()
+                    .map(|t| t.map(|k| keep[k]))
+                    .collect()
             };
             let material = mesh
                 .materials
