@@ -1357,6 +1357,17 @@ pub(crate) mod tests {
         DVec3::new(x, y, 0.0)
     }
 
+    /// A five-pointed star of ten vertices, counter-clockwise.
+    fn five_point_star() -> Vec<DVec3> {
+        (0..10)
+            .map(|i| {
+                let r = if i % 2 == 0 { 1.0 } else { 0.4 };
+                let a = f64::from(i) * std::f64::consts::PI / 5.0 + 0.3;
+                d(r * a.cos(), r * a.sin())
+            })
+            .collect()
+    }
+
     /// Area covered by a triangulation, and whether each triangle turns +Z.
     fn check_cover(pts: &[DVec3], tris: &[[u32; 3]]) -> f64 {
         tris.iter()
@@ -1382,13 +1393,7 @@ pub(crate) mod tests {
     #[test]
     fn a_vertex_repeated_in_a_row_is_left_out_of_the_triangulation() {
         let quad = [d(0.5, 0.75), d(0.75, 0.625), d(1.0, 0.0), d(0.75, 0.5)];
-        let star: Vec<DVec3> = (0..10)
-            .map(|i| {
-                let r = if i % 2 == 0 { 1.0 } else { 0.4 };
-                let a = f64::from(i) * std::f64::consts::PI / 5.0 + 0.3;
-                d(r * a.cos(), r * a.sin())
-            })
-            .collect();
+        let star = five_point_star();
         for mut plain in [quad.to_vec(), star] {
             // Counter-clockwise, as `check_cover` measures.
             if face_normal(&plain).z < 0.0 {
@@ -1482,13 +1487,7 @@ pub(crate) mod tests {
             d(0.0, 2.0),
         ];
         assert!((check_cover(&l, &triangulate(&l, DVec3::Z)) - 3.0).abs() < 1e-12);
-        let star: Vec<DVec3> = (0..10)
-            .map(|i| {
-                let r = if i % 2 == 0 { 1.0 } else { 0.4 };
-                let a = f64::from(i) * std::f64::consts::PI / 5.0 + 0.3;
-                d(r * a.cos(), r * a.sin())
-            })
-            .collect();
+        let star = five_point_star();
         let shoelace: f64 = (0..10)
             .map(|i| star[i].x * star[(i + 1) % 10].y - star[(i + 1) % 10].x * star[i].y)
             .sum::<f64>()
