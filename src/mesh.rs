@@ -303,6 +303,9 @@ impl Mesh {
 
         // Materials: key by key from the MTL files, else the model's own.
         let mut library: HashMap<String, MtlEntry> = HashMap::new();
+        // A library named twice (two `mtllib` lines, or one naming it
+        // twice) is read once: its materials are not "defined again".
+        let mut parsed: Vec<String> = Vec::new();
         for (line, name) in &mtl_libs {
             // Some exporters quote a name with spaces.
             let name = &name
@@ -334,8 +337,11 @@ impl Mesh {
                 });
                 match read {
                     Ok((mtl_text, found)) => {
-                        let mtl_path = path.parent().unwrap_or(Path::new("")).join(found);
-                        parse_mtl(&mtl_text, &mtl_path, &mut library, &mut mesh.warnings)?;
+                        if !parsed.contains(found) {
+                            parsed.push(found.clone());
+                            let mtl_path = path.parent().unwrap_or(Path::new("")).join(found);
+                            parse_mtl(&mtl_text, &mtl_path, &mut library, &mut mesh.warnings)?;
+                        }
                         loaded = true;
                         if candidate == name {
                             break;
@@ -1057,6 +1063,22 @@ mod tests {
             "{:?}",
             m.warnings
         );
+    }
+
+    /// A material library named twice (two `mtllib` lines, or one line
+    /// naming it twice) is read once, without "defined again" warnings.
+    #[test]
+    fn a_library_named_twice_is_read_once() {
+        for libs in ["mtllib a.mtl\nmtllib a.mtl\n", "mtllib a.mtl a.mtl\n"] {
+            let obj = format!("{libs}v 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl red\nf 1 2 3\n");
+            let m = parse_with(
+                &obj,
+                Some("newmtl red\nKa 0 0 0\nKd 1 0 0\nKs 0 0 0\nNs 1\n"),
+            )
+            .unwrap();
+            assert_eq!(m.materials[1].kd, Vec3::new(1.0, 0.0, 0.0));
+            assert!(m.warnings.is_empty(), "{libs}: {:?}", m.warnings);
+        }
     }
 
     #[test]
