@@ -1639,14 +1639,16 @@ impl<'a> ChunkJob<'a> {
             }
             if tv[0].code | tv[1].code | tv[2].code == 0 {
                 let sv = tv.map(|v| v.screen());
-                if self.defer_backs
-                    && !face.cull_back
-                    && signed_area2(sv.map(|t| t.x.0), sv.map(|t| t.y.0)) > 0
-                {
+                let area2 = if self.defer_backs && !face.cull_back {
+                    signed_area2(sv.map(|t| t.x.0), sv.map(|t| t.y.0))
+                } else {
+                    0
+                };
+                if area2 > 0 {
                     // A back face is kept unset: most are hidden by the
                     // front faces, which the band draws first. (A clipped
                     // one is drawn in order: exact too, and rare.)
-                    if self.push_deferred(out, &sv, face.draw.slot) {
+                    if self.push_deferred(out, &sv, area2, face.draw.slot) {
                         st.drawn += 1;
                     } else {
                         st.rejected += 1;
@@ -1767,8 +1769,8 @@ impl<'a> ChunkJob<'a> {
     /// Keeps a back face unset ([`Deferred`]) in `out`, binned; `false` if
     /// it cannot cover a sample.
     #[inline]
-    fn push_deferred(&self, out: &mut Chunk, sv: &[ScreenVertex; 3], tag: u32) -> bool {
-        let Some(kept) = defer(sv, self.grid, tag) else {
+    fn push_deferred(&self, out: &mut Chunk, sv: &[ScreenVertex; 3], area2: i64, tag: u32) -> bool {
+        let Some(kept) = defer(sv, area2, self.grid, tag) else {
             return false;
         };
         let (first, last) = self.bands_of(kept.rows);

@@ -216,7 +216,9 @@ impl Deferred {
 
 /// Keeps a triangle of snapped vertices for later ([`Deferred`]): `None`
 /// when it cannot cover a sample (zero area, or no sample row or column
-/// inside its bounds, as [`setup`] rejects).
+/// inside its bounds, as [`setup`] rejects). `area2` is [`signed_area2`]
+/// of its snapped coordinates (1/256 pixel), as the caller found it in
+/// telling a back face from a front one.
 ///
 /// The bound: at a covered sample (inside or on the snapped triangle) the
 /// exact plane through the vertices' `1/w` is at most their largest, `m`.
@@ -239,11 +241,10 @@ impl Deferred {
 /// or `+inf`: never below a depth. (Both found by a sweep at depths beyond
 /// 1e36 and below 3e-38: `determinism::back_faces_drawn_last_at_overflowing_and_subnormal_depths`.)
 #[inline(always)]
-pub fn defer(v: &[ScreenVertex; 3], grid: &Grid, tag: u32) -> Option<Deferred> {
+pub fn defer(v: &[ScreenVertex; 3], area2: i64, grid: &Grid, tag: u32) -> Option<Deferred> {
     let s = i64::from(grid.samples);
     let x = [v[0].x.0 * s, v[1].x.0 * s, v[2].x.0 * s];
     let y = [v[0].y.0 * s, v[1].y.0 * s, v[2].y.0 * s];
-    let area2 = signed_area2(x, y);
     if area2 == 0 {
         return None;
     }
@@ -258,7 +259,8 @@ pub fn defer(v: &[ScreenVertex; 3], grid: &Grid, tag: u32) -> Option<Deferred> {
             let e = (a[0].max(a[1]).max(a[2]) - a[0].min(a[1]).min(a[2])) as f64;
             e / 256.0
         };
-        // Exact: on screen, `area2` is below 2^45.
+        // Exact: on screen, `area2` is below 2^45 (with one sample a pixel
+        // the grid is the snapped coordinates).
         #[allow(clippy::cast_precision_loss)]
         let det = area2.unsigned_abs() as f64 / 65536.0;
         let (w, h) = (extent(x), extent(y));

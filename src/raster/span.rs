@@ -650,10 +650,15 @@ impl Band {
     /// The band's sample rows that `setup` can cover.
     #[inline(always)]
     fn rows_of(&self, setup: &Setup) -> std::ops::Range<i64> {
+        self.rows_in_band(setup.rows)
+    }
+
+    /// The band's sample rows among `rows` (first and last, inclusive).
+    #[inline(always)]
+    fn rows_in_band(&self, rows: (i32, i32)) -> std::ops::Range<i64> {
         // Half-open: an inclusive range's loop is several instructions a
         // step dearer (measured in the block loop).
-        i64::from(setup.rows.0).max(self.row0)
-            ..(i64::from(setup.rows.1) + 1).min(self.row0 + self.rows)
+        i64::from(rows.0).max(self.row0)..(i64::from(rows.1) + 1).min(self.row0 + self.rows)
     }
 
     /// Resizes and clears the band for sample rows `row0..row0 + rows`:
@@ -1146,8 +1151,7 @@ impl Band {
     /// bounds touch. Each covered sample is one of those, so a `true`
     /// means drawing it now or later stores and ties nothing.
     pub fn deferred_behind(&mut self, d: &Deferred) -> bool {
-        let rows = i64::from(d.rows.0).max(self.row0)
-            ..(i64::from(d.rows.1) + 1).min(self.row0 + self.rows);
+        let rows = self.rows_in_band(d.rows);
         if rows.is_empty() {
             // It covers nothing in this band.
             return true;
@@ -1788,7 +1792,7 @@ mod tests {
     /// [`Deferred::setup`] is the eager setup, bit for bit.
     #[test]
     fn a_deferred_bound_is_above_every_depth_drawn() {
-        use crate::raster::defer;
+        use crate::raster::{defer, signed_area2};
         let mut rnd = uniform(31);
         let grid = Grid::new(61, 37, 1);
         let (mut checked, mut tight, mut slivers, mut extreme) = (0, 0, 0, 0);
@@ -1843,7 +1847,12 @@ mod tests {
             for t in &mut v {
                 t.inv_w *= scale;
             }
-            let Some(kept) = defer(&v, &grid, 5) else {
+            let Some(kept) = defer(
+                &v,
+                signed_area2(v.map(|t| t.x.0), v.map(|t| t.y.0)),
+                &grid,
+                5,
+            ) else {
                 assert!(
                     setup(&v, &grid, 5).is_none(),
                     "case {n}: deferred rejected it"
@@ -1892,7 +1901,7 @@ mod tests {
     /// not vacuous.
     #[test]
     fn deferred_triangles_proven_behind_store_and_tie_nothing() {
-        use crate::raster::defer;
+        use crate::raster::{defer, signed_area2};
         let mut rnd = uniform(8);
         let grid = Grid::new(43, 24, 1);
         let (mut behind, mut drawn, mut ties) = (0, 0, 0);
@@ -1950,7 +1959,12 @@ mod tests {
                 }
                 _ => tri([0.8, 2.5, 6.0, 20.0][n % 4], 0.05, 0.75),
             };
-            let Some(kept) = defer(&v, &grid, 99) else {
+            let Some(kept) = defer(
+                &v,
+                signed_area2(v.map(|t| t.x.0), v.map(|t| t.y.0)),
+                &grid,
+                99,
+            ) else {
                 continue;
             };
             let proven = band.deferred_behind(&kept);
