@@ -92,15 +92,17 @@ pub struct Options {
     /// nothing else can be drawn, so the rest of the frame is the
     /// background. Else every sample.
     pub clear_touched: bool,
-    /// The direct flat path: back faces (but clipped ones, drawn in order)
+    /// The direct flat path, and faceted, gouraud and phong without spheres
+    /// or winners read back: back faces (but clipped ones, drawn in order)
     /// are kept unset (their vertices, bounds and a bound on their depth:
     /// [`Deferred`]) and drawn after every other triangle of the band, and
     /// one that is behind the depths already there wherever it could cover
     /// a sample is skipped ([`Band::deferred_behind`], else set up and
-    /// [`Band::is_behind`]); the others are drawn sample by sample, and a
-    /// depth tie with a sample already drawn (which the draw order decides)
-    /// makes the frame be drawn again in order with this off. Else every
-    /// triangle in draw order.
+    /// [`Band::is_behind`]); the others are drawn sample by sample (with
+    /// attributes: set up with their planes in the band, which keeps them
+    /// for its shading), and a depth tie with a sample already
+    /// drawn (which the draw order decides) makes the frame be drawn again
+    /// in order with this off. Else every triangle in draw order.
     pub hide_backs: bool,
 }
 
@@ -330,6 +332,9 @@ struct Chunk {
     /// With [`Options::hide_backs`], the back faces not culled, kept
     /// unset ([`Deferred`]) until a band finds one it cannot prove hidden.
     deferred: Vec<Deferred>,
+    /// The triangle each of `deferred` came from, where the frame reads
+    /// the setups' [`Draw`]s (else empty).
+    deferred_draws: Vec<Draw>,
     /// With [`Options::hide_backs`], the bins of `deferred` (drawn after
     /// every chunk's `bins`); else empty.
     back_bins: Vec<Vec<u32>>,
@@ -356,9 +361,97 @@ pub struct Frameset {
     /// first and last row) that hold every setup's bounds, from the models'
     /// bounding boxes ([`touched_bounds`]); `None`: any sample.
     touched: Option<[i64; 4]>,
+    /// Per band, the back faces it set up late ([`Late`]; faceted,
+    /// gouraud and phong with [`Options::hide_backs`]).
+    late: Vec<LateBand>,
+}
+
+/// A back face that a band could not prove hidden and set up itself
+/// (faceted, gouraud and phong with [`Options::hide_backs`]): its setup,
+/// triangle and attribute planes, the bits the setup loop would have made.
+/// Its id is [`LATE`] with the band and its index in the band's list.
+#[derive(Debug, Clone, Copy)]
+struct Late {
+    setup: Setup,
+    draw: Draw,
+    attrs: [Plane; ATTRS],
+}
+
+/// One band's [`Late`] faces: filled by the band while it draws, then
+/// read (lock-free) while it shades; the buffer is kept between frames.
+#[derive(Debug, Default)]
+struct LateBand {
+    ready: OnceLock<Vec<Late>>,
+    spare: std::sync::Mutex<Vec<Late>>,
+}
+
+/// The id bit of a [`Late`] face: below it, the band (12 bits) and the
+/// index in the band's list ([`LATE_INDEX_BITS`]). Setup ids stay below
+/// 2^31 (see [`build_setups`]), and an index stays below its field's
+/// largest value, so no late id is [`NONE`].
+const LATE: u32 = 1 << 31;
+/// Bits of a [`Late`] face's index in its band's list.
+const LATE_INDEX_BITS: u32 = 19;
+/// Bands a frame may have for its back faces to be set up late.
+const LATE_BANDS: usize = 1 << 12;
+/// Late faces a band may hold (the frame is drawn again in order past
+/// it); a few in the crate's unit tests, which draw past it.
+const LATE_PER_BAND: usize = if cfg!(test) {
+    8
+} else {
+    (1 << LATE_INDEX_BITS) - 1
+};
+
+/// The id of a band's late face `index`.
+fn late_id(band: usize, index: usize) -> u32 {
+    #[allow(clippy::cast_possible_truncation)]
+    let id = LATE | ((band as u32) << LATE_INDEX_BITS) | index as u32;
+    id
 }
 
 impl Frameset {
+    /// The late face `id` names, if it is a late id ([`LATE`]).
+    #[inline(always)]
+    fn late(&self, id: u32) -> Option<&Late> {
+        if id & LATE == 0 {
+            return None;
+        }
+        let band = ((id & !LATE) >> LATE_INDEX_BITS) as usize;
+        let index = (id & ((1 << LATE_INDEX_BITS) - 1)) as usize;
+        self.late.get(band)?.ready.get()?.get(index)
+    }
+
+    /// The setup, triangle and attribute planes of surface `id` (a setup's
+    /// or a late face's), or `None` for an id of neither.
+    #[inline(always)]
+    fn surface(&self, id: u32) -> Option<(&Setup, &Draw, &[Plane])> {
+        if let Some(l) = self.late(id) {
+            return Some((&l.setup, &l.draw, l.attrs.get(..self.n_attrs)?));
+        }
+        let chunk = self.chunks.get((id >> self.local_bits) as usize)?;
+        let i = (id & ((1 << self.local_bits) - 1)) as usize;
+        let n = self.n_attrs;
+        Some((
+            chunk.setups.get(i)?,
+            chunk.draws.get(i)?,
+            chunk.attrs.get(i * n..(i + 1) * n)?,
+        ))
+    }
+
+    /// Makes the late lists ready for a frame of `n_bands` bands: last
+    /// frame's lists become the bands' spare buffers.
+    fn reset_late(&mut self, n_bands: usize) {
+        self.late.resize_with(n_bands, LateBand::default);
+        for band in &mut self.late {
+            if let Some(list) = band.ready.take() {
+                *band
+                    .spare
+                    .get_mut()
+                    .unwrap_or_else(std::sync::PoisonError::into_inner) = list;
+            }
+        }
+    }
+
     /// The chunk and index of setup `id`.
     #[inline]
     fn locate(&self, id: u32) -> (&Chunk, usize) {
@@ -366,23 +459,32 @@ impl Frameset {
         (chunk, (id & ((1 << self.local_bits) - 1)) as usize)
     }
 
-    /// Setup `id`.
+    /// Setup `id` (or late face `id`'s).
     #[inline]
     fn setup(&self, id: u32) -> &Setup {
+        if let Some(l) = self.late(id) {
+            return &l.setup;
+        }
         let (c, i) = self.locate(id);
         &c.setups[i]
     }
 
-    /// The triangle setup `id` came from.
+    /// The triangle setup `id` (or late face `id`) came from.
     #[inline]
     fn draw(&self, id: u32) -> Draw {
+        if let Some(l) = self.late(id) {
+            return l.draw;
+        }
         let (c, i) = self.locate(id);
         c.draws[i]
     }
 
-    /// The attribute planes of setup `id`.
+    /// The attribute planes of setup `id` (or late face `id`).
     #[inline]
     fn attrs(&self, id: u32) -> &[Plane] {
+        if let Some(l) = self.late(id) {
+            return &l.attrs[..self.n_attrs];
+        }
         let (c, i) = self.locate(id);
         &c.attrs[i * self.n_attrs..(i + 1) * self.n_attrs]
     }
@@ -698,6 +800,7 @@ fn render_inner(
     let band_sample_rows = i64::from(rows_per_band) * i64::from(scene.samples);
     let n_bands = scene.height.div_ceil(rows_per_band) as usize;
     let direct = direct_flat(scene, options, want_surfaces);
+    let late_backs = late_backs(scene, options, want_surfaces, n_bands);
     scratch.progress.start(scene.height);
     build_setups(
         &ctx,
@@ -708,10 +811,11 @@ fn render_inner(
         n_bands,
         direct && options.eager_front,
         !direct,
-        direct && options.hide_backs,
+        (direct || late_backs) && options.hide_backs,
         scratch,
         &mut stats,
     );
+    let light_table = uses_light_table(scene, world, options);
     frame.resize(scene.width, scene.height);
     let spheres = sphere::prepare_spheres(scene, &clip_from_world);
     let threads = rayon::current_num_threads().max(1);
@@ -725,6 +829,8 @@ fn render_inner(
         flat,
         flat_gen,
         flat_floats,
+        model_frames,
+        vertex_light,
         ..
     } = scratch;
     let set = &*set;
@@ -745,6 +851,13 @@ fn render_inner(
         progress,
         tie: std::sync::atomic::AtomicBool::new(false),
         culled_shows: std::sync::atomic::AtomicBool::new(false),
+        late: (late_backs && options.hide_backs).then(|| LateSource {
+            ctx: &ctx,
+            frames: model_frames,
+            vertex_light: light_table.then_some(&vertex_light[..]),
+            one_side: options.one_side,
+        }),
+        late_full: std::sync::atomic::AtomicBool::new(false),
         ids: want_surfaces.then(|| {
             std::sync::Mutex::new(vec![
                 NONE;
@@ -820,19 +933,20 @@ fn render_inner(
             ids.iter().map(|&id| surface_of(set, end, id)).collect()
         }
     };
-    scratch.lights = ctx.lights;
     // A back face drawn out of order tied a depth (the draw order decides
     // who wins), or one that `auto` culled could have shown (snapping can
     // make a back face of a closed mesh poke through, at a silhouette):
     // the frame is drawn again in order, or without culling.
     let tie = pass.tie.load(Ordering::Relaxed);
     let culled_shows = pass.culled_shows.load(Ordering::Relaxed);
+    let late_full = pass.late_full.load(Ordering::Relaxed);
+    scratch.lights = ctx.lights;
     if tie {
         scratch.backs_tie = Some((world_key, 0));
     }
-    if tie || culled_shows {
+    if tie || culled_shows || late_full {
         let again = Options {
-            hide_backs: options.hide_backs && !tie,
+            hide_backs: options.hide_backs && !tie && !late_full,
             auto_cull: options.auto_cull && !culled_shows,
             ..*options
         };
@@ -1168,11 +1282,7 @@ fn build_setups(
     }
     scratch.set.touched = touched_bounds(models, &frames, clip_from_world, &volume, grid.samples);
     // Gouraud: every distinct vertex colour once, both sides (in parallel).
-    let light_table = options.vertex_light_table
-        && scene.shading == Shading::Gouraud
-        && models
-            .iter()
-            .all(|m| m.corner_slot.len() == m.corner_positions.len());
+    let light_table = uses_light_table(scene, ctx.world, options);
     if light_table {
         light_vertices(ctx, &frames, light_base, &mut scratch.vertex_light);
     }
@@ -1190,6 +1300,9 @@ fn build_setups(
     };
     let n_chunks = tri_base.div_ceil(chunk);
     let set = &mut scratch.set;
+    if defer_backs && keep_draws {
+        set.reset_late(n_bands);
+    }
     set.n_attrs = attr_count(scene.shading);
     set.local_bits = local_bits;
     set.used = n_chunks;
@@ -1542,6 +1655,7 @@ impl<'a> ChunkJob<'a> {
         out.attrs.clear();
         out.draws.clear();
         out.deferred.clear();
+        out.deferred_draws.clear();
         empty_bins(&mut out.bins, self.n_bands);
         out.culled.clear();
         empty_bins(&mut out.culled_bins, self.n_bands);
@@ -1648,7 +1762,7 @@ impl<'a> ChunkJob<'a> {
                     // A back face is kept unset: most are hidden by the
                     // front faces, which the band draws first. (A clipped
                     // one is drawn in order: exact too, and rare.)
-                    if self.push_deferred(out, &sv, area2, face.draw.slot) {
+                    if self.push_deferred(out, &sv, area2, &face.draw) {
                         st.drawn += 1;
                     } else {
                         st.rejected += 1;
@@ -1738,41 +1852,27 @@ impl<'a> ChunkJob<'a> {
         back: bool,
         bounds: ((i32, i32), (i32, i32)),
     ) {
-        // The basis of `PlaneBasis::new` at the pixel positions, its vertex
-        // order found on the snapped integers (the same bits).
-        let basis = PlaneBasis::from_snapped(sv.map(|t| t.x.0), sv.map(|t| t.y.0));
-        // Gouraud with one side lit: the other side's planes are never
-        // read (the shader reads the side the setup shows).
-        let unread = if self.one_side && self.ctx.scene.shading == Shading::Gouraud {
-            if back {
-                0..3
-            } else {
-                3..6
-            }
-        } else {
-            0..0
-        };
-        // Every attribute's plane in f64 lanes (`PlaneBasis::planes`, the
-        // bits of `plane` one at a time); the unread ones are left zero.
-        // Anchored on screen where a vertex lies off it, as the depth plane.
-        let mut planes = if on_screen(sv, self.grid) {
-            basis.planes(attrs)
-        } else {
-            planes_off_screen(&basis, sv, self.grid, bounds, attrs)
-        };
-        for plane in &mut planes[unread] {
-            *plane = Plane::default();
-        }
+        let one_side = self.one_side && self.ctx.scene.shading == Shading::Gouraud;
+        let planes = attr_planes(self.grid, one_side, sv, attrs, back, bounds);
         out.attrs.extend_from_slice(&planes[..self.n_attrs]);
     }
 
     /// Keeps a back face unset ([`Deferred`]) in `out`, binned; `false` if
     /// it cannot cover a sample.
     #[inline]
-    fn push_deferred(&self, out: &mut Chunk, sv: &[ScreenVertex; 3], area2: i64, tag: u32) -> bool {
-        let Some(kept) = defer(sv, area2, self.grid, tag) else {
+    fn push_deferred(
+        &self,
+        out: &mut Chunk,
+        sv: &[ScreenVertex; 3],
+        area2: i64,
+        draw: &Draw,
+    ) -> bool {
+        let Some(kept) = defer(sv, area2, self.grid, draw.slot) else {
             return false;
         };
+        if self.keep_draws {
+            out.deferred_draws.push(*draw);
+        }
         let (first, last) = self.bands_of(kept.rows);
         let local = u32::try_from(out.deferred.len()).unwrap_or(u32::MAX);
         for bin in &mut out.back_bins[first..=last] {
@@ -1858,6 +1958,42 @@ impl<'a> ChunkJob<'a> {
         }
         true
     }
+}
+
+/// The attribute planes of a set-up triangle (screen vertices `sv`,
+/// attributes over `w` `attrs`, side `back`, sample bounds `bounds`), in
+/// the setup loop or in a band ([`Late`]). `one_side`: gouraud with one
+/// side lit, whose other side's planes are never read (the shader reads
+/// the side the setup shows) and are left zero.
+#[inline(always)]
+fn attr_planes(
+    grid: &Grid,
+    one_side: bool,
+    sv: &[ScreenVertex; 3],
+    attrs: &[[f64; ATTRS]; 3],
+    back: bool,
+    bounds: ((i32, i32), (i32, i32)),
+) -> [Plane; ATTRS] {
+    // The basis of `PlaneBasis::new` at the pixel positions, its vertex
+    // order found on the snapped integers (the same bits).
+    let basis = PlaneBasis::from_snapped(sv.map(|t| t.x.0), sv.map(|t| t.y.0));
+    let unread = match (one_side, back) {
+        (false, _) => 0..0,
+        (true, true) => 0..3,
+        (true, false) => 3..6,
+    };
+    // Every attribute's plane in f64 lanes (`PlaneBasis::planes`, the
+    // bits of `plane` one at a time); the unread ones are left zero.
+    // Anchored on screen where a vertex lies off it, as the depth plane.
+    let mut planes = if on_screen(sv, grid) {
+        basis.planes(attrs)
+    } else {
+        planes_off_screen(&basis, sv, grid, bounds, attrs)
+    };
+    for plane in &mut planes[unread] {
+        *plane = Plane::default();
+    }
+    planes
 }
 
 /// Makes `bins` `n` empty bins, keeping each bin's buffer.
@@ -1958,6 +2094,32 @@ fn project(clip: DVec4, volume: &ClipVolume) -> ScreenVertex {
     }
 }
 
+/// Gouraud: whether the frame lights each distinct vertex colour once
+/// into a table that the corners read ([`Options::vertex_light_table`]).
+fn uses_light_table(scene: &Scene, world: &World, options: &Options) -> bool {
+    options.vertex_light_table
+        && scene.shading == Shading::Gouraud
+        && world
+            .models
+            .iter()
+            .all(|m| m.corner_slot.len() == m.corner_positions.len())
+}
+
+/// Whether a frame that is not [`direct_flat`] can keep its back faces
+/// unset ([`Options::hide_backs`]) and set up in a band those it cannot
+/// prove hidden ([`Late`]): faceted, gouraud and phong, shaded after the
+/// depth pass, no spheres (whose ids follow the setups'), no winners read
+/// back, and few enough bands for a late id.
+fn late_backs(scene: &Scene, options: &Options, want_ids: bool, n_bands: usize) -> bool {
+    matches!(
+        scene.shading,
+        Shading::Faceted | Shading::Gouraud | Shading::Phong
+    ) && options.deferred
+        && scene.spheres.is_empty()
+        && !want_ids
+        && n_bands <= LATE_BANDS
+}
+
 /// The band height in pixel rows.
 fn band_rows(scene: &Scene, options: &Options) -> u32 {
     if options.band_rows != 0 {
@@ -1995,6 +2157,56 @@ struct Bands<'a> {
     /// Set when a back face that `cull = "auto"` culled could have stored
     /// or tied a sample: the frame must be drawn again without culling.
     culled_shows: std::sync::atomic::AtomicBool,
+    /// Faceted, gouraud and phong with [`Options::hide_backs`]: what a
+    /// band needs to set up a back face it cannot prove hidden ([`Late`]).
+    late: Option<LateSource<'a>>,
+    /// Set when a band had more than [`LATE_PER_BAND`] late faces: the
+    /// frame must be drawn again in order.
+    late_full: std::sync::atomic::AtomicBool,
+}
+
+/// What a band needs to set up a back face late: the triangle's corners'
+/// attributes and planes as the setup loop makes them
+/// ([`ChunkJob::push_triangle`]), the same bits.
+struct LateSource<'a> {
+    ctx: &'a ShadeContext<'a>,
+    frames: &'a [ModelFrame],
+    /// The frame's vertex light table, if the corners read it.
+    vertex_light: Option<&'a [[f32; ATTRS]]>,
+    /// [`Options::one_side`].
+    one_side: bool,
+}
+
+impl LateSource<'_> {
+    /// The late face of back face `kept`, set up as `setup`, from
+    /// triangle `draw`.
+    #[inline(never)]
+    fn late(&self, grid: &Grid, kept: &Deferred, setup: Setup, draw: Draw) -> Late {
+        let ctx = self.ctx;
+        let model = &ctx.world.models[draw.model as usize];
+        let t = draw.triangle as usize;
+        let sv = kept.vertices();
+        let back = setup.back();
+        let lit = self
+            .vertex_light
+            .zip(self.frames.get(draw.model as usize))
+            .map(|(table, mf)| &table[mf.light_base..mf.light_base + model.light_keys.len()]);
+        let over_w = triangle_attrs(
+            ctx,
+            model,
+            &model.triangles[t],
+            model.triangle_vertices[t],
+            &sv,
+            self.one_side.then_some(back),
+            lit,
+        );
+        let one_side = self.one_side && ctx.scene.shading == Shading::Gouraud;
+        Late {
+            setup,
+            draw,
+            attrs: attr_planes(grid, one_side, &sv, &over_w, back, (setup.cols, setup.rows)),
+        }
+    }
 }
 
 /// How many triangles ahead the setup loop prefetches vertices.
@@ -2141,10 +2353,27 @@ impl Bands<'_> {
                         }
                     }
                 }
-                // The back faces (direct path only, kept unset), in draw
-                // order, after every other triangle: each proven hidden
-                // from its vertices, else set up and proven hidden by its
-                // coverage, else drawn.
+                // The back faces (kept unset), in draw order, after every
+                // other triangle: each proven hidden from its vertices,
+                // else set up and proven hidden by its coverage, else drawn
+                // (with attributes: kept in the band's late list).
+                let mut late = self.late.as_ref().map(|_| {
+                    let mut list = self
+                        .set
+                        .late
+                        .get(b)
+                        .map(|l| {
+                            std::mem::take(
+                                &mut *l
+                                    .spare
+                                    .lock()
+                                    .unwrap_or_else(std::sync::PoisonError::into_inner),
+                            )
+                        })
+                        .unwrap_or_default();
+                    list.clear();
+                    list
+                });
                 for chunk in chunks {
                     let Some(bin) = chunk.back_bins.get(b) else {
                         continue;
@@ -2165,6 +2394,23 @@ impl Bands<'_> {
                             hidden += 1;
                             continue;
                         }
+                        if let (Some(list), Some(source)) = (late.as_mut(), self.late.as_ref()) {
+                            // Its id names it in the band's list (a draw is
+                            // kept with every back face here).
+                            let Some(&draw) = chunk.deferred_draws.get(local as usize) else {
+                                continue;
+                            };
+                            if list.len() >= LATE_PER_BAND {
+                                self.late_full.store(true, Ordering::Relaxed);
+                                continue;
+                            }
+                            let id = late_id(b, list.len());
+                            list.push(source.late(grid, kept, setup, draw));
+                            if band.draw_checking_ties(grid, &setup, id, None, &mut st) {
+                                self.tie.store(true, Ordering::Relaxed);
+                            }
+                            continue;
+                        }
                         // The direct path's shader is flat: its colour is
                         // one a face side, found when first stored.
                         let (tag, back) = (setup.tag(), setup.back());
@@ -2178,6 +2424,10 @@ impl Bands<'_> {
                             self.tie.store(true, Ordering::Relaxed);
                         }
                     }
+                }
+                if let (Some(list), Some(slot)) = (late, self.set.late.get(b)) {
+                    // Each band sets its own once a frame.
+                    let _ = slot.ready.set(list);
                 }
                 // Whether a back face that `auto` culled could have stored
                 // or tied a sample of the band as drawn (everything else
@@ -2573,14 +2823,7 @@ impl<'a, const PHONG: bool> PixelShader<'a, PHONG> {
         out: &mut [u8],
         offset: usize,
     ) {
-        let set = self.s.set;
-        let (chunk, i) = set.locate(run.id);
-        let n_attrs = set.n_attrs;
-        let (Some(setup), Some(d), Some(attrs)) = (
-            chunk.setups.get(i),
-            chunk.draws.get(i),
-            chunk.attrs.get(i * n_attrs..(i + 1) * n_attrs),
-        ) else {
+        let Some((setup, d, attrs)) = self.s.set.surface(run.id) else {
             return;
         };
         let ctx: &'a ShadeContext<'a> = self.s.ctx;
@@ -2664,14 +2907,11 @@ impl Shader for GouraudShader<'_> {
     /// bits: `Plane::at` is `at_row(row(py), px)`).
     #[inline]
     fn shade_run_u8(&self, id: u32, grid: &Grid, c0: i64, py: f32, out: &mut [u8]) {
-        let set = self.s.set;
-        let (chunk, i) = set.locate(id);
-        let n_attrs = set.n_attrs;
-        let Some(setup) = chunk.setups.get(i) else {
+        let Some((setup, _, attrs)) = self.s.set.surface(id) else {
             return;
         };
-        let k0 = i * n_attrs + if setup.back() { 3 } else { 0 };
-        let Some(a) = chunk.attrs.get(k0..k0 + 3) else {
+        let k0 = if setup.back() { 3 } else { 0 };
+        let Some(a) = attrs.get(k0..k0 + 3) else {
             return;
         };
         // Lanes: the three colour planes and `1/w`, each lane the scalar
@@ -2936,6 +3176,70 @@ pub fn surface_points(scene: &Scene, world: &World) -> Vec<Option<Vec3>> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A band with more late back faces than its list holds
+    /// ([`LATE_PER_BAND`], 8 here) draws the frame again in order: a tube's
+    /// insides seen through its open end, the same bytes either way.
+    #[test]
+    fn a_band_past_its_late_faces_draws_the_frame_again_in_order() {
+        let mut obj = String::new();
+        for k in 0..64 {
+            let a = std::f64::consts::TAU * f64::from(k) / 64.0;
+            let (x, z) = (a.cos(), a.sin());
+            obj += &format!("v {x} -1 {z}\nv {x} 1 {z}\n");
+        }
+        for k in 0..64 {
+            let (b0, t0) = (2 * k + 1, 2 * k + 2);
+            let (b1, t1) = ((2 * k + 2) % 128 + 1, (2 * k + 3) % 128 + 1);
+            obj += &format!("f {b0} {t0} {t1} {b1}\n");
+        }
+        let mesh = crate::mesh::Mesh::parse(
+            &obj,
+            std::path::Path::new("t.obj"),
+            &Material::MODEL_DEFAULT,
+            &mut |_| Err("none".into()),
+        )
+        .unwrap();
+        let world = World {
+            models: vec![crate::prepare::prepare_with(
+                &DMat4::IDENTITY,
+                30.0,
+                &mesh,
+                true,
+            )],
+            vertex_normals: true,
+        };
+        for (shading, band_rows) in [("phong", 0), ("gouraud", 6), ("faceted", 0)] {
+            let mut scene = Scene::parse(
+                &format!(
+                    "width = 64\nheight = 48\nshading = \"{shading}\"\ncull = \"none\"\n\
+                     [camera]\neye = [0.2, 3.5, 1.5]\ntarget = [0, 0, 0]\n"
+                ),
+                std::path::Path::new("s.toml"),
+                std::path::Path::new("."),
+            )
+            .unwrap();
+            scene.models = vec![crate::scene::ModelSpec::new("t.obj")];
+            let options = Options {
+                band_rows,
+                ..Options::default()
+            };
+            let in_order = Options {
+                hide_backs: false,
+                ..options
+            };
+            let (plain, _) = render_world(&scene, &world, &in_order);
+            // Past the limit a band leaves out the faces it cannot list
+            // (that frame is wrong) and the frame is drawn again in order.
+            let (fast, stats) = render_world(&scene, &world, &options);
+            assert!(fast == plain, "{shading}: the image changed");
+            assert_eq!(stats.hidden, 0, "{shading}: drawn again in order");
+            assert!(
+                plain.rgb.iter().any(|&b| b != 0),
+                "{shading}: the tube shows"
+            );
+        }
+    }
 
     /// A renderer reports the threads its frames run on: its own pool's
     /// count, or the global pool's for 0.

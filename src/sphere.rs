@@ -280,10 +280,19 @@ impl<'a, S> WithSpheres<'a, S> {
     }
 }
 
+impl<S> WithSpheres<'_, S> {
+    /// Whether `id` is a sphere's (ids past the spheres', as the renderer's
+    /// late back faces, are the mesh shader's).
+    #[inline(always)]
+    fn is_sphere(&self, id: u32) -> bool {
+        (id as usize).wrapping_sub(self.first_id) < self.spheres.len()
+    }
+}
+
 impl<S: Shader> Shader for WithSpheres<'_, S> {
     #[inline]
     fn shade_u8(&self, id: u32, px: f32, py: f32) -> [u8; 3] {
-        if (id as usize) < self.first_id {
+        if !self.is_sphere(id) {
             return self.inner.shade_u8(id, px, py);
         }
         let c = crate::light::clamp01(self.shade(id, px, py));
@@ -295,7 +304,7 @@ impl<S: Shader> Shader for WithSpheres<'_, S> {
     }
 
     fn constant_for(&self, id: u32) -> bool {
-        (id as usize) < self.first_id && self.inner.constant_for(id)
+        !self.is_sphere(id) && self.inner.constant_for(id)
     }
 
     fn face_u8(&self, tag: u32, back: bool) -> Option<[u8; 3]> {
@@ -309,7 +318,7 @@ impl<S: Shader> Shader for WithSpheres<'_, S> {
         while !rest.is_empty() {
             let meshes = rest
                 .iter()
-                .position(|r| r.id as usize >= self.first_id)
+                .position(|r| self.is_sphere(r.id))
                 .unwrap_or(rest.len());
             self.inner.shade_runs_u8(grid, py, &rest[..meshes], out);
             if let Some(sphere) = rest.get(meshes) {
@@ -322,7 +331,7 @@ impl<S: Shader> Shader for WithSpheres<'_, S> {
 
     #[inline]
     fn shade_run_u8(&self, id: u32, grid: &Grid, c0: i64, py: f32, out: &mut [u8]) {
-        if (id as usize) < self.first_id {
+        if !self.is_sphere(id) {
             return self.inner.shade_run_u8(id, grid, c0, py, out);
         }
         for (k, px) in out.chunks_exact_mut(3).enumerate() {
@@ -334,11 +343,10 @@ impl<S: Shader> Shader for WithSpheres<'_, S> {
 
     #[inline]
     fn shade(&self, id: u32, px: f32, py: f32) -> Vec3 {
-        let i = id as usize;
-        if i < self.first_id {
+        if !self.is_sphere(id) {
             return self.inner.shade(id, px, py);
         }
-        let sp = &self.spheres[i - self.first_id];
+        let sp = &self.spheres[id as usize - self.first_id];
         let Some(at) = sp.lit_point(f64::from(px), f64::from(py)) else {
             return Vec3::ZERO;
         };

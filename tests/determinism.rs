@@ -323,27 +323,7 @@ fn back_faces_drawn_last_keep_ties_and_show_insides() {
             "{faces}: the first face wins the tie, got {r} {g}"
         );
     }
-    // An open tube along y, radius 1, 48 sides, outward faces.
-    let mut obj = String::new();
-    for k in 0..48 {
-        let a = std::f64::consts::TAU * f64::from(k) / 48.0;
-        obj += &format!(
-            "v {} -1 {}\nv {} 1 {}\n",
-            a.cos(),
-            a.sin(),
-            a.cos(),
-            a.sin()
-        );
-    }
-    for k in 0..48 {
-        let (b0, t0, b1, t1) = (
-            2 * k + 1,
-            2 * k + 2,
-            (2 * k + 2) % 96 + 1,
-            (2 * k + 3) % 96 + 1,
-        );
-        obj += &format!("f {b0} {t0} {t1} {b1}\n");
-    }
+    let obj = open_tube();
     let scene = |cull: &str| {
         format!(
             "width = 120\nheight = 90\nshading = \"flat\"\ncull = \"{cull}\"\n\
@@ -371,6 +351,101 @@ fn back_faces_drawn_last_keep_ties_and_show_insides() {
         &Options::default(),
     );
     assert!(no_backs != fast, "the tube's inside shows");
+}
+
+/// An open tube along y, radius 1, 48 sides, outward faces (quads).
+fn open_tube() -> String {
+    let mut obj = String::new();
+    for k in 0..48 {
+        let a = std::f64::consts::TAU * f64::from(k) / 48.0;
+        obj += &format!(
+            "v {} -1 {}\nv {} 1 {}\n",
+            a.cos(),
+            a.sin(),
+            a.cos(),
+            a.sin()
+        );
+    }
+    for k in 0..48 {
+        let (b0, t0, b1, t1) = (
+            2 * k + 1,
+            2 * k + 2,
+            (2 * k + 2) % 96 + 1,
+            (2 * k + 3) % 96 + 1,
+        );
+        obj += &format!("f {b0} {t0} {t1} {b1}\n");
+    }
+    obj
+}
+
+/// Faceted, gouraud and phong keep back faces unset too
+/// ([`Options::hide_backs`]) and set up in a band those it cannot prove
+/// hidden, their attribute planes with them (`Late`, with ids of their
+/// own): the slanted open tube (its far wall's inside shows above the near
+/// wall, the rest hidden) and a double-sided quad (which ties everywhere:
+/// drawn again in order), at one and two samples, in bands of 8 rows on
+/// one and two threads, with and without gouraud's one-side lighting and
+/// vertex light table, and over frames of one renderer whose view moves:
+/// the bytes of the draw order.
+#[test]
+fn back_faces_set_up_late_keep_every_modes_bytes() {
+    let tube = open_tube();
+    let quad = "v -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\nf 1 2 3 4\nf 4 3 2 1\n";
+    for shading in ["faceted", "gouraud", "phong"] {
+        for samples in [1, 2] {
+            for (name, obj, eye) in [
+                ("tube", tube.as_str(), "[0, 3.5, 3.5]"),
+                ("tube from below", tube.as_str(), "[0.4, -3, 3.2]"),
+                ("quad", quad, "[0.3, 0.2, 4]"),
+            ] {
+                let scene = format!(
+                    "width = 120\nheight = 90\nshading = \"{shading}\"\nsamples = {samples}\n\
+                     cull = \"none\"\n[camera]\neye = {eye}\ntarget = [0, 0, 0]\n\
+                     [[light]]\nposition = [2, 5, 4]\n[[model]]\npath = \"m.obj\"\n"
+                );
+                let dir = SceneDir::new(&[("m.obj", obj), ("s.toml", &scene)]);
+                let loaded = dir.load("s.toml");
+                let world = scanline::render::World::new(&loaded, true);
+                let what = format!("{name} {shading} s={samples}");
+                let in_order = Options {
+                    hide_backs: false,
+                    ..Options::default()
+                };
+                let (plain, _) = scanline::render::render_world(&loaded.scene, &world, &in_order);
+                for opts in [
+                    Options::default(),
+                    Options {
+                        band_rows: 8,
+                        threads: 2,
+                        ..Options::default()
+                    },
+                    Options {
+                        one_side: false,
+                        vertex_light_table: false,
+                        band_rows: 8,
+                        ..Options::default()
+                    },
+                ] {
+                    let mut renderer = scanline::render::Renderer::new(opts.threads);
+                    let (fast, stats) = renderer.render(&loaded.scene, &world, &opts);
+                    assert!(fast == plain, "{what}: {opts:?} changed the image");
+                    if name != "quad" {
+                        assert!(stats.hidden > 0, "{what}: some of the far wall is hidden");
+                    }
+                    // The next frames from elsewhere and back: nothing of
+                    // an earlier frame's late faces is read.
+                    let mut moved = loaded.scene.clone();
+                    moved.camera.eye = glam::Vec3::new(-0.5, 2.5, 3.8);
+                    let (again, _) = renderer.render(&moved, &world, &opts);
+                    let (moved_plain, _) =
+                        scanline::render::render_world(&moved, &world, &in_order);
+                    assert!(again == moved_plain, "{what}: the moved frame changed");
+                    let (back, _) = renderer.render(&loaded.scene, &world, &opts);
+                    assert!(back == plain, "{what}: the frame after changed");
+                }
+            }
+        }
+    }
 }
 
 /// Back faces drawn last at depths outside f32's normal range: a depth

@@ -205,12 +205,17 @@ impl Deferred {
     /// eager setup would have had (`None` if it covers no sample).
     #[inline]
     pub fn setup(&self, grid: &Grid) -> Option<Setup> {
-        let v = [0, 1, 2].map(|k| ScreenVertex {
+        setup(&self.vertices(), grid, self.tag)
+    }
+
+    /// The vertices as given to [`defer`].
+    #[inline]
+    pub fn vertices(&self) -> [ScreenVertex; 3] {
+        [0, 1, 2].map(|k| ScreenVertex {
             x: SubPx(i64::from(self.x[k])),
             y: SubPx(i64::from(self.y[k])),
             inv_w: self.inv_w[k],
-        });
-        setup(&v, grid, self.tag)
+        })
     }
 }
 
