@@ -160,7 +160,8 @@ pub enum Command {
     Render {
         /// A scene file (.toml) or a Wavefront model (.obj).
         input: PathBuf,
-        /// Output PNG (default: the input's name with .png, in the current folder).
+        /// Output PNG (default: the input's name with .png, in the current
+        /// folder); `-` writes the PNG to stdout (not a terminal).
         #[arg(short, long)]
         output: Option<PathBuf>,
         /// Settings that override the scene.
@@ -293,8 +294,12 @@ where
             let (loaded, inputs) = load_with_inputs(&input, &overrides)?;
             crate::explain::check_light(&loaded.scene, light)?;
             let output = output.unwrap_or_else(|| default_output(&input));
-            crate::output::check_not_an_input(&output, &inputs)?;
-            crate::output::check_output_folder("--output", &output)?;
+            if is_stdout(&output) {
+                check_stdout_takes_png()?;
+            } else {
+                crate::output::check_not_an_input(&output, &inputs)?;
+                crate::output::check_output_folder("--output", &output)?;
+            }
             if let Some(dir) = &terms {
                 // Before rendering, so that a bad folder leaves no image.
                 crate::output::make_folder("--terms", dir)?;
@@ -311,7 +316,7 @@ where
             }
             if let Some(dir) = terms {
                 for p in crate::explain::write_term_images(&loaded, &dir, light, &output)? {
-                    stderrln!("wrote {}", p.display());
+                    stderrln!("wrote {}", crate::error::shown(&p));
                 }
             }
             Ok(())
@@ -346,7 +351,7 @@ where
             crate::output::make_folder("DIR", &dir)?;
             let written = crate::gen::write_all(&dir).map_err(|e| Error::io(&dir, &e))?;
             for p in written {
-                stderrln!("wrote {}", p.display());
+                stderrln!("wrote {}", crate::error::shown(&p));
             }
             Ok(())
         }
@@ -407,7 +412,7 @@ fn load_with_inputs(input: &Path, overrides: &Overrides) -> Result<(Loaded, Vec<
         let faces: usize = loaded.meshes.iter().map(|m| m.polygons.len()).sum();
         stderrln!(
             "scanline: read {} ({faces} faces) in {:.1} s; placing it",
-            input.display(),
+            crate::error::shown(input),
             took.as_secs_f64()
         );
     }
@@ -427,28 +432,61 @@ fn write_and_say(
     what: &str,
     elapsed: std::time::Duration,
 ) -> Result<(), Error> {
-    crate::output::write_png(frame, output)?;
-    let shown = std::fs::canonicalize(output).unwrap_or_else(|_| output.to_path_buf());
-    if let Some(ext) = output
-        .extension()
-        .filter(|e| !e.eq_ignore_ascii_case("png"))
-    {
-        stderrln!(
-            "warning: {} holds PNG data whatever its name says (`.{}`): scanline writes PNG only",
-            shown.display(),
-            ext.to_string_lossy()
-        );
-    }
+    let shown = if is_stdout(output) {
+        let bytes = crate::output::encode_png(frame).map_err(|message| Error::Encode {
+            path: output.to_path_buf(),
+            message,
+        })?;
+        use std::io::Write as _;
+        let mut out = std::io::stdout().lock();
+        out.write_all(&bytes)
+            .and_then(|()| out.flush())
+            .map_err(|e| Error::io(Path::new("stdout"), &e))?;
+        "PNG to stdout".to_string()
+    } else {
+        crate::output::write_png(frame, output)?;
+        let shown = std::fs::canonicalize(output).unwrap_or_else(|_| output.to_path_buf());
+        let ext = output.extension().map(|e| e.to_string_lossy());
+        if !ext.as_ref().is_some_and(|e| e.eq_ignore_ascii_case("png")) {
+            stderrln!(
+                "warning: {} holds PNG data whatever its name says ({}): scanline writes PNG only",
+                crate::error::shown(&shown),
+                match &ext {
+                    Some(e) => format!("`.{}`", crate::error::shown_text(e)),
+                    None => "no `.png`".to_string(),
+                }
+            );
+        }
+        crate::error::shown(&shown).to_string()
+    };
     let s = &loaded.scene;
     stderrln!(
-        "wrote {} ({}x{}, {}, {} samples{what}, {:.1} ms)",
-        shown.display(),
+        "wrote {shown} ({}x{}, {}, {} sample{} a pixel{what}, {:.1} ms)",
         s.width,
         s.height,
         s.shading.name(),
         s.samples * s.samples,
+        if s.samples == 1 { "" } else { "s" },
         elapsed.as_secs_f64() * 1e3
     );
+    Ok(())
+}
+
+/// Whether `--output` names stdout (`-`).
+fn is_stdout(output: &Path) -> bool {
+    output.as_os_str() == "-"
+}
+
+/// `-o -` into a terminal is refused before rendering: PNG bytes would
+/// garble it.
+fn check_stdout_takes_png() -> Result<(), Error> {
+    use std::io::IsTerminal;
+    if std::io::stdout().is_terminal() {
+        return Err(Error::Flag {
+            flag: "--output".into(),
+            message: "`-` writes the PNG to stdout, which is a terminal here: redirect it (`> image.png`) or name a file".into(),
+        });
+    }
     Ok(())
 }
 
@@ -667,11 +705,15 @@ impl std::fmt::Display for BenchReport {
         let st = &self.stats;
         writeln!(
             f,
-            "{} at {w}x{h}, {} shading, {s}x{s} samples, {} threads, {} frames",
-            self.name,
+            "{} at {w}x{h}, {} shading, {} sample{} a pixel, {} thread{}, {} frame{}",
+            crate::error::shown_text(&self.name),
             shading.name(),
+            s * s,
+            if s == 1 { "" } else { "s" },
             self.threads,
-            self.times_ms.len()
+            if self.threads == 1 { "" } else { "s" },
+            self.times_ms.len(),
+            if self.times_ms.len() == 1 { "" } else { "s" }
         )?;
         writeln!(
             f,

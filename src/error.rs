@@ -128,6 +128,37 @@ impl fmt::Write for Escaped<'_, '_> {
     }
 }
 
+/// A path as messages show it: [`Path::display`] with each control
+/// character escaped, as [`Error`]'s messages show names (a file named
+/// with an escape sequence cannot drive the terminal).
+pub fn shown(path: &std::path::Path) -> Shown<'_> {
+    Shown(path)
+}
+
+/// See [`shown`].
+pub struct Shown<'a>(&'a std::path::Path);
+
+impl fmt::Display for Shown<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(Escaped(f), "{}", self.0.display())
+    }
+}
+
+/// Text as messages show it: each control character escaped (see
+/// [`shown`]).
+pub fn shown_text(text: &str) -> ShownText<'_> {
+    ShownText(text)
+}
+
+/// See [`shown_text`].
+pub struct ShownText<'a>(&'a str);
+
+impl fmt::Display for ShownText<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        fmt::Write::write_str(&mut Escaped(f), self.0)
+    }
+}
+
 /// `Result` with this crate's [`Error`].
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 

@@ -741,7 +741,7 @@ impl fmt::Display for PixelTrace {
             "pixel ({}, {}) of {}: {}x{}, {} shading, {n} sample{} a pixel",
             self.x,
             self.y,
-            self.source.display(),
+            crate::error::shown(&self.source),
             self.width,
             self.height,
             self.shading.name(),

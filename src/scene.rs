@@ -306,16 +306,39 @@ impl Scene {
             return Ok(Scene::for_model(path));
         }
         let bytes = crate::error::read_input(path).map_err(|e| Error::io(path, &e))?;
-        let text = String::from_utf8(bytes).map_err(|e| Error::Toml {
-            path: path.to_path_buf(),
-            line: line_of(
-                &String::from_utf8_lossy(e.as_bytes()),
-                e.utf8_error().valid_up_to(),
-            ),
-            message: "the file is not UTF-8 text".into(),
-        })?;
-        let base = path.parent().unwrap_or(Path::new("")).to_path_buf();
-        Scene::parse(&text, path, &base)
+        let parsed = match String::from_utf8(bytes) {
+            Ok(text) => {
+                let base = path.parent().unwrap_or(Path::new("")).to_path_buf();
+                Scene::parse(&text, path, &base)
+            }
+            Err(e) => Err(Error::Toml {
+                path: path.to_path_buf(),
+                line: line_of(
+                    &String::from_utf8_lossy(e.as_bytes()),
+                    e.utf8_error().valid_up_to(),
+                ),
+                message: "the file is not UTF-8 text".into(),
+            }),
+        };
+        let is_toml = path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("toml"));
+        match parsed {
+            // A file named otherwise (`bunny.ply`, `model`) that is no TOML
+            // is most likely not meant as a scene: say how it was read.
+            Err(Error::Toml {
+                path,
+                line,
+                message,
+            }) if !is_toml => Err(Error::Toml {
+                path,
+                line,
+                message: format!(
+                    "{message} (read as a scene file: scanline reads Wavefront models named `.obj` and scenes in TOML, named `.toml`)"
+                ),
+            }),
+            other => other,
+        }
     }
 
     /// Parses scene text. `source` names the file in errors; model paths
@@ -476,6 +499,81 @@ struct Reader<'a> {
     used: Vec<&'static str>,
 }
 
+/// The keys a scene file's top level has.
+const TOP_LEVEL_KEYS: [&str; 11] = [
+    "width",
+    "height",
+    "samples",
+    "shading",
+    "cull",
+    "background",
+    "ambient",
+    "camera",
+    "light",
+    "model",
+    "sphere",
+];
+
+/// The key of `known` that `k` is most likely a slip for: the same but
+/// for case, one that begins with the other (`rotate` for `rotate_deg`),
+/// or at most two edits away (one for short keys), if exactly one is
+/// nearest.
+fn closest_key<'k>(k: &str, known: &[&'k str]) -> Option<&'k str> {
+    let lower = k.to_lowercase();
+    if let Some(same) = known.iter().find(|c| c.to_lowercase() == lower) {
+        return Some(same);
+    }
+    let edits = |a: &str, b: &str| {
+        // Edits (insert, delete, replace, swap two neighbours) from `a`
+        // to `b`: the optimal string alignment distance.
+        let (a, b): (Vec<char>, Vec<char>) = (a.chars().collect(), b.chars().collect());
+        let w = b.len() + 1;
+        let mut d = vec![0usize; (a.len() + 1) * w];
+        for (i, row) in d.chunks_mut(w).enumerate() {
+            row[0] = i;
+        }
+        for (j, x) in d.iter_mut().take(w).enumerate() {
+            *x = j;
+        }
+        for i in 1..=a.len() {
+            for j in 1..=b.len() {
+                let mut best = (d[(i - 1) * w + j - 1] + usize::from(a[i - 1] != b[j - 1]))
+                    .min(d[(i - 1) * w + j] + 1)
+                    .min(d[i * w + j - 1] + 1);
+                if i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1] {
+                    best = best.min(d[(i - 2) * w + j - 2] + 1);
+                }
+                d[i * w + j] = best;
+            }
+        }
+        d[a.len() * w + b.len()]
+    };
+    let limit = if lower.chars().count() <= 4 { 1 } else { 2 };
+    let mut best: Option<(usize, &'k str)> = None;
+    let mut tied = false;
+    for &c in known {
+        let c_lower = c.to_lowercase();
+        let d = if lower.len() >= 3 && (c_lower.starts_with(&lower) || lower.starts_with(&c_lower))
+        {
+            0
+        } else {
+            edits(&lower, &c_lower)
+        };
+        if d > limit {
+            continue;
+        }
+        match best {
+            Some((b, _)) if d > b => {}
+            Some((b, _)) if d == b => tied = true,
+            _ => {
+                best = Some((d, c));
+                tied = false;
+            }
+        }
+    }
+    best.filter(|_| !tied).map(|(_, c)| c)
+}
+
 impl<'a> Reader<'a> {
     fn new(source: &'a Path, prefix: String, table: &'a Table) -> Self {
         Reader {
@@ -515,10 +613,17 @@ impl<'a> Reader<'a> {
             .filter(|k| !self.used.contains(&k.as_str()))
             .collect();
         unknown.sort();
-        match unknown.first() {
-            None => Ok(()),
-            Some(k) => Err(self.err(k, "unknown key")),
-        }
+        let Some(k) = unknown.first() else {
+            return Ok(());
+        };
+        let hint = match closest_key(k, &self.used) {
+            Some(near) => format!(" (did you mean `{near}`?)"),
+            None if !self.prefix.is_empty() && TOP_LEVEL_KEYS.contains(&k.as_str()) => {
+                " (a top-level key: put it before the first [table] header, or TOML reads it as part of the table above it)".to_string()
+            }
+            None => String::new(),
+        };
+        Err(self.err(k, format!("unknown key{hint}")))
     }
 
     /// One number of key `k` as the file writes it: a finite f64.
@@ -574,8 +679,20 @@ impl<'a> Reader<'a> {
                     ))
                 }
             };
-            for (w, item) in written.iter_mut().zip(items) {
-                *w = self.written(k, item)?;
+            for (i, (w, item)) in written.iter_mut().zip(items).enumerate() {
+                *w = if N == 1 {
+                    self.written(k, item)?
+                } else {
+                    // A wrong item names its place: `camera.eye[1]`.
+                    self.written(k, item).map_err(|e| match e {
+                        Error::SceneKey { path, key, message } => Error::SceneKey {
+                            path,
+                            key: format!("{key}[{i}]"),
+                            message,
+                        },
+                        other => other,
+                    })?
+                };
             }
         }
         if !written.iter().all(|&x| (range.holds)(x)) {
@@ -1007,7 +1124,11 @@ fn read_material(r: &mut Reader<'_>, default: Material) -> Result<Material> {
 fn read_model(r: &Reader<'_>, base: &Path) -> Result<ModelSpec> {
     let mut r = Reader::new(r.source, r.prefix.clone(), r.table);
     let d = ModelSpec::new("bunny.obj");
-    let rel = r.string("path")?.unwrap_or("bunny.obj");
+    let given = r.string("path")?;
+    let rel = given.unwrap_or("bunny.obj");
+    if rel.is_empty() {
+        return Err(r.err("path", "is empty: name a model file (.obj)"));
+    }
     let path = base.join(rel);
     let m = ModelSpec {
         fit: r.boolean("fit", d.fit)?,
@@ -1018,9 +1139,17 @@ fn read_model(r: &Reader<'_>, base: &Path) -> Result<ModelSpec> {
         material: read_material(&mut r, d.material)?,
         path,
     };
-    let unreadable = crate::error::check_input(&m.path)
-        .err()
-        .map(|e| r.err("path", format!("cannot read {}: {e}", m.path.display())));
+    let unreadable = crate::error::check_input(&m.path).err().map(|e| {
+        let default = if given.is_none() {
+            " (no `path` given: the default, `bunny.obj` beside the scene)"
+        } else {
+            ""
+        };
+        r.err(
+            "path",
+            format!("cannot read {}{default}: {e}", m.path.display()),
+        )
+    });
     r.finish()?;
     match unreadable {
         Some(e) => Err(e),
@@ -1210,6 +1339,36 @@ mod tests {
     /// f32; a nonzero number that underflows to 0, like one that overflows,
     /// is an error naming the key; pairs that must differ and differ only
     /// below f32 precision say so. Messages quote the number as written.
+    #[test]
+    fn unknown_keys_say_what_was_likely_meant_and_array_items_their_place() {
+        let cases = [
+            ("widht = 5", "`widht`: unknown key (did you mean `width`?)"),
+            ("Shading = \"flat\"", "`Shading`: unknown key (did you mean `shading`?)"),
+            ("lights = []", "`lights`: unknown key (did you mean `light`?)"),
+            ("[camera]\nfov = 3", "`camera.fov`: unknown key (did you mean `fov_y_deg`?)"),
+            ("[camera]\ntraget = [0, 0, 0]", "`camera.traget`: unknown key (did you mean `target`?)"),
+            (
+                "[[model]]\npath = \"m.obj\"\n[model.material]\nshinyness = 3",
+                "`model[0].material.shinyness`: unknown key (did you mean `shininess`?)",
+            ),
+            ("bogus = 1", "`bogus`: unknown key"),
+            (
+                "[camera]\nwidth = 5",
+                "`camera.width`: unknown key (a top-level key: put it before the first [table] header",
+            ),
+            ("[camera]\neye = [1, \"a\", 3]", "`camera.eye[1]`: expected a number, found a string"),
+            ("[camera]\nup = [0, 1, true]", "`camera.up[2]`: expected a number, found a boolean"),
+        ];
+        for (text, want) in cases {
+            let got = err(text);
+            assert!(got.contains(want), "{text:?} gave {got:?}, wanted {want:?}");
+        }
+        // Nothing near enough, or two as near: no guess.
+        assert!(err("xyz = 1").ends_with("`xyz`: unknown key"));
+        assert_eq!(closest_key("abc", &["abd", "abe"]), None);
+        assert_eq!(closest_key("ca", &["cull"]), None);
+    }
+
     #[test]
     fn numbers_are_checked_as_written() {
         let cases = [

@@ -955,7 +955,7 @@ pub fn command(
         &written.plot,
         &written.truth,
     ] {
-        stderrln!("wrote {}", p.display());
+        stderrln!("wrote {}", crate::error::shown(p));
     }
     Ok(written)
 }

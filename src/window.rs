@@ -419,7 +419,7 @@ impl Viewer<'_> {
         };
         crate::output::write_png(&shown.frame, path)?;
         let where_ = std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf());
-        stderrln!("wrote {}", where_.display());
+        stderrln!("wrote {}", crate::error::shown(&where_));
         Ok(())
     }
 

@@ -600,3 +600,97 @@ fn stats_with_the_reference_warn_that_there_are_none() {
         stderr(&o)
     );
 }
+
+/// `-o -` writes the PNG to stdout (a pipe here; a terminal is refused),
+/// a name without `.png` gets the warning every other name does, and a
+/// name with a control character is shown escaped in the `wrote` line as
+/// in errors.
+#[test]
+fn output_to_stdout_names_without_png_and_escaped_names() {
+    let dir = tempfile::tempdir().unwrap();
+    let cube = models("cube.obj");
+    let o = run(
+        dir.path(),
+        &["render", &cube, "-o", "-", "--width", "12", "--height", "9"],
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(
+        o.stdout.starts_with(b"\x89PNG\r\n\x1a\n"),
+        "PNG bytes on stdout"
+    );
+    assert!(
+        stderr(&o).contains("wrote PNG to stdout (12x9,"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!dir.path().join("-").exists());
+    std::fs::write(dir.path().join("p.png"), &o.stdout).unwrap();
+    let frame = scanline::output::read_png(&dir.path().join("p.png")).unwrap();
+    assert_eq!((frame.width, frame.height), (12, 9));
+
+    let o = run(
+        dir.path(),
+        &[
+            "render", &cube, "-o", "noext", "--width", "4", "--height", "4",
+        ],
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("noext holds PNG data whatever its name says (no `.png`)"),
+        "{}",
+        stderr(&o)
+    );
+
+    let odd = dir.path().join("c\u{1b}[2Jd.obj");
+    std::fs::copy(&cube, &odd).unwrap();
+    let o = run(
+        dir.path(),
+        &[
+            "render",
+            odd.to_str().unwrap(),
+            "--width",
+            "4",
+            "--height",
+            "4",
+        ],
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(
+        err.contains("c\\u{1b}[2Jd.png (4x4, flat, 1 sample a pixel"),
+        "{err}"
+    );
+    assert!(!err.contains('\u{1b}'), "{err}");
+}
+
+/// A file that is neither `.obj` nor valid TOML says how it was read, and
+/// a model without `path` says the default was tried.
+#[test]
+fn a_model_not_named_obj_and_a_model_without_a_path_say_so() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("a.ply"), "ply\nformat ascii 1.0\n").unwrap();
+    let o = run(dir.path(), &["render", "a.ply"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).contains("a.ply: line 1: invalid TOML")
+            && stderr(&o)
+                .contains("(read as a scene file: scanline reads Wavefront models named `.obj`"),
+        "{}",
+        stderr(&o)
+    );
+    std::fs::write(dir.path().join("s.toml"), "[[model]]\nfit = true\n").unwrap();
+    let o = run(dir.path(), &["render", "s.toml"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).contains("`model[0].path`: cannot read bunny.obj (no `path` given: the default"),
+        "{}",
+        stderr(&o)
+    );
+    std::fs::write(dir.path().join("e.toml"), "[[model]]\npath = \"\"\n").unwrap();
+    let o = run(dir.path(), &["render", "e.toml"]);
+    assert!(
+        stderr(&o).contains("`model[0].path`: is empty"),
+        "{}",
+        stderr(&o)
+    );
+}
