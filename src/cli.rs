@@ -447,7 +447,9 @@ fn write_and_say(
         crate::output::write_png(frame, output)?;
         let shown = std::fs::canonicalize(output).unwrap_or_else(|_| output.to_path_buf());
         let ext = output.extension().map(|e| e.to_string_lossy());
-        if !ext.as_ref().is_some_and(|e| e.eq_ignore_ascii_case("png")) {
+        // A device (`/dev/null`) has no name to mislead.
+        let a_file = std::fs::metadata(output).is_ok_and(|m| m.is_file());
+        if a_file && !ext.as_ref().is_some_and(|e| e.eq_ignore_ascii_case("png")) {
             stderrln!(
                 "warning: {} holds PNG data whatever its name says ({}): scanline writes PNG only",
                 crate::error::shown(&shown),

@@ -121,6 +121,8 @@ impl Mesh {
         let mut texcoords = 0usize;
         let mut mtl_libs: Vec<(usize, String)> = Vec::new();
         let mut material_names: Vec<String> = Vec::new();
+        // The line of each material's first `usemtl`.
+        let mut material_lines: Vec<usize> = Vec::new();
         let mut material_slot: HashMap<String, u32> = HashMap::new();
         let mut current_material = 0u32;
         // Positive indices may refer forward (some exporters do); they are
@@ -236,6 +238,7 @@ impl Mesh {
                         let slot = u32::try_from(material_names.len() + 1).unwrap_or(0);
                         material_slot.insert(name.clone(), slot);
                         material_names.push(name);
+                        material_lines.push(line_no);
                         slot
                     };
                 }
@@ -357,13 +360,24 @@ impl Mesh {
                 )));
             }
         }
-        for name in &material_names {
+        // Only a material some face uses is worth a warning.
+        let mut used = vec![false; material_names.len() + 1];
+        for poly in &mesh.polygons {
+            if let Some(u) = used.get_mut(poly.material as usize) {
+                *u = true;
+            }
+        }
+        for (k, name) in material_names.iter().enumerate() {
+            let used = used.get(k + 1).copied().unwrap_or(true);
             let resolved = match library.get(name) {
                 None => {
-                    mesh.warnings.push(Warning(format!(
-                        "{}: material `{name}` is not defined in any MTL file; using the model's material",
-                        path.display()
-                    )));
+                    if used {
+                        mesh.warnings.push(Warning(format!(
+                            "{}: line {}: material `{name}` is not defined in any MTL file; using the model's material",
+                            path.display(),
+                            material_lines.get(k).copied().unwrap_or(0)
+                        )));
+                    }
                     *fallback
                 }
                 Some(entry) => {
@@ -376,7 +390,7 @@ impl Mesh {
                     .into_iter()
                     .filter_map(|(k, m)| m.then_some(k))
                     .collect();
-                    if !missing.is_empty() {
+                    if used && !missing.is_empty() {
                         mesh.warnings.push(Warning(format!(
                             "{}: material `{name}` has no {}; using the model's value",
                             entry.path.display(),
@@ -538,6 +552,8 @@ fn parse_mtl(
     warnings: &mut Vec<Warning>,
 ) -> Result<()> {
     let mut current: Option<String> = None;
+    // Said once a file each: texture maps, and colour keys in the wrong case.
+    let (mut warned_maps, mut warned_case) = (false, false);
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     for (i, raw) in lines_of(text).enumerate() {
         let line = i + 1;
@@ -571,6 +587,26 @@ fn parse_mtl(
         // (`norm` is the PBR extension's normal map.)
         let map = keyword.starts_with("map_")
             || matches!(keyword, "bump" | "disp" | "decal" | "refl" | "norm");
+        if map && !warned_maps {
+            warned_maps = true;
+            warnings.push(Warning(format!(
+                "{}: line {line}: `{keyword}`: texture maps are not drawn (faces take the material's Ka, Kd, Ks and Ns); every map of this file is ignored",
+                path.display()
+            )));
+        }
+        if !warned_case
+            && matches!(
+                keyword.to_ascii_lowercase().as_str(),
+                "ka" | "kd" | "ks" | "ns"
+            )
+            && !matches!(keyword, "Ka" | "Kd" | "Ks" | "Ns")
+        {
+            warned_case = true;
+            warnings.push(Warning(format!(
+                "{}: line {line}: `{keyword}` is not read: MTL keys are case-sensitive (`Ka`, `Kd`, `Ks`, `Ns`)",
+                path.display()
+            )));
+        }
         let n = words.clone().count();
         for w in words
             .clone()
@@ -609,7 +645,7 @@ fn parse_mtl(
                     return Err(Error::Parse {
                         path: path.to_path_buf(),
                         line,
-                        message: format!("`{keyword}`: `{w}` is not a finite number"),
+                        message: format!("`{keyword}`: `{w}` overflows a 32-bit float"),
                     })
                 }
                 Ok(x) => nums.push(x),
@@ -1079,6 +1115,27 @@ mod tests {
             assert_eq!(m.materials[1].kd, Vec3::new(1.0, 0.0, 0.0));
             assert!(m.warnings.is_empty(), "{libs}: {:?}", m.warnings);
         }
+    }
+
+    /// Texture maps and colour keys in the wrong case are read as nothing
+    /// (tobj reads neither): each is said once a file.
+    #[test]
+    fn texture_maps_and_lower_case_keys_are_said_once() {
+        let obj = "mtllib a.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl red\nf 1 2 3\n";
+        let mtl = "newmtl red\nKa 0 0 0\nkd 1 0 0\nKD 1 0 0\nKd 0 1 0\nKs 0 0 0\nNs 1\n\
+                   map_Kd -s 1 1 1 wood grain.png\nmap_Ks s.png\nbump b.png\n";
+        let m = parse_with(obj, Some(mtl)).unwrap();
+        assert_eq!(m.materials[1].kd, Vec3::new(0.0, 1.0, 0.0));
+        let said: Vec<String> = m.warnings.iter().map(|w| w.0.clone()).collect();
+        assert_eq!(said.len(), 2, "{said:?}");
+        assert!(
+            said[0].contains("line 3: `kd` is not read: MTL keys are case-sensitive"),
+            "{said:?}"
+        );
+        assert!(
+            said[1].contains("line 8: `map_Kd`: texture maps are not drawn"),
+            "{said:?}"
+        );
     }
 
     #[test]

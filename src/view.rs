@@ -847,12 +847,19 @@ pub fn preview_world(loaded: &Loaded) -> Option<World> {
 /// text reads back to the same bits).
 pub fn state_toml(scene: &Scene) -> String {
     fn v3(v: Vec3) -> String {
-        format!(
-            "[{:?}, {:?}, {:?}]",
-            f64::from(v.x),
-            f64::from(v.y),
-            f64::from(v.z)
-        )
+        format!("[{}, {}, {}]", num(v.x), num(v.y), num(v.z))
+    }
+    /// The shortest decimal that reads back (as the scene reader reads it:
+    /// an f64 rounded to f32) to `x`, else `x` widened to f64 exactly.
+    fn num(x: f32) -> String {
+        let short = format!("{x:?}");
+        #[allow(clippy::cast_possible_truncation)]
+        let back = short.parse::<f64>().map(|y| y as f32);
+        if back.is_ok_and(|y| y.to_bits() == x.to_bits()) {
+            short
+        } else {
+            format!("{:?}", f64::from(x))
+        }
     }
     let c = &scene.camera;
     let mut s = String::new();
@@ -867,9 +874,9 @@ pub fn state_toml(scene: &Scene) -> String {
     let _ = writeln!(s, "eye = {}", v3(c.eye));
     let _ = writeln!(s, "target = {}", v3(c.target));
     let _ = writeln!(s, "up = {}", v3(c.up));
-    let _ = writeln!(s, "fov_y_deg = {:?}", f64::from(c.fov_y_deg));
-    let _ = writeln!(s, "near = {:?}", f64::from(c.near));
-    let _ = writeln!(s, "far = {:?}", f64::from(c.far));
+    let _ = writeln!(s, "fov_y_deg = {}", num(c.fov_y_deg));
+    let _ = writeln!(s, "near = {}", num(c.near));
+    let _ = writeln!(s, "far = {}", num(c.far));
     if scene.lights.is_empty() {
         // An empty array of tables cannot follow [camera]; say it inline.
         s.insert_str(0, "light = []\n");
@@ -1206,6 +1213,10 @@ mod tests {
         s.apply_keys(&parse_keys("2 right right + l c").unwrap());
         let scene = s.scene(&base, 64, 48, Quality::Full);
         let text = state_toml(&scene);
+        // Numbers as short as read back the same: the scene's 0.1, not
+        // 0.10000000149011612.
+        assert!(text.contains("near = 0.1\n"), "{text}");
+        assert!(text.contains("background = [0.1, 0.25, 0.3]\n"), "{text}");
         let back = Scene::parse(&text, Path::new("state.toml"), Path::new("")).unwrap();
         assert_eq!(back.camera, scene.camera);
         assert_eq!(back.lights, scene.lights);

@@ -349,7 +349,7 @@ fn mtl_cases() -> Vec<Case> {
             expect: Expect::Warning,
             want: vec![
                 "scanline: warning: m.obj: line 1: cannot read material library nope.mtl",
-                "scanline: warning: m.obj: material `red` is not defined in any MTL file",
+                "scanline: warning: m.obj: line 2: material `red` is not defined in any MTL file",
             ],
         },
         mtl_case(
@@ -368,7 +368,7 @@ fn mtl_cases() -> Vec<Case> {
             "MTL without the material",
             "newmtl blue\nKd 0 0 1\n",
             Expect::Warning,
-            "scanline: warning: m.obj: material `red` is not defined in any MTL file",
+            "scanline: warning: m.obj: line 2: material `red` is not defined in any MTL file",
         ),
         mtl_case(
             "MTL of random bytes",
@@ -393,7 +393,7 @@ fn mtl_cases() -> Vec<Case> {
             "overflow in MTL",
             "newmtl red\n\nNs 1e39\n",
             Expect::Error,
-            "scanline: error: a.mtl: line 3: `Ns`: `1e39` is not a finite number",
+            "scanline: error: a.mtl: line 3: `Ns`: `1e39` overflows a 32-bit float",
         ),
         mtl_case(
             "NaN dissolve in MTL",
@@ -500,7 +500,7 @@ fn scene_cases() -> Vec<Case> {
         scene_case(
             "eye with a string",
             "[camera]\neye = [1, 2, \"3\"]\n",
-            "s.toml: `camera.eye`: expected a number, found a string",
+            "s.toml: `camera.eye[2]`: expected a number, found a string",
         ),
         scene_case(
             "shading not a mode",
@@ -561,12 +561,12 @@ fn scene_cases() -> Vec<Case> {
         scene_case(
             "-inf in ambient",
             "ambient = [0, -inf, 0]\n",
-            "s.toml: `ambient`: must be a finite number",
+            "s.toml: `ambient[1]`: must be a finite number",
         ),
         scene_case(
             "nan in a light position",
             "[[light]]\nposition = [nan, 0, 0]\n",
-            "s.toml: `light[0].position`: must be a finite number",
+            "s.toml: `light[0].position[0]`: must be a finite number",
         ),
         scene_case(
             "far overflowing f32",
