@@ -92,8 +92,8 @@ pub struct Options {
     /// nothing else can be drawn, so the rest of the frame is the
     /// background. Else every sample.
     pub clear_touched: bool,
-    /// The direct flat path, and faceted, gouraud and phong without spheres
-    /// or winners read back: back faces (but clipped ones, drawn in order)
+    /// One sample a pixel, no spheres and no winners read back (the direct
+    /// flat path, and frames shaded after their depth pass): back faces (but clipped ones, drawn in order)
     /// are kept unset (their vertices, bounds and a bound on their depth:
     /// [`Deferred`]) and drawn after every other triangle of the band, and
     /// one that is behind the depths already there wherever it could cover
@@ -361,13 +361,13 @@ pub struct Frameset {
     /// first and last row) that hold every setup's bounds, from the models'
     /// bounding boxes ([`touched_bounds`]); `None`: any sample.
     touched: Option<[i64; 4]>,
-    /// Per band, the back faces it set up late ([`Late`]; faceted,
-    /// gouraud and phong with [`Options::hide_backs`]).
+    /// Per band, the back faces it set up late ([`Late`]; with
+    /// [`Options::hide_backs`], but for the direct flat path).
     late: Vec<LateBand>,
 }
 
 /// A back face that a band could not prove hidden and set up itself
-/// (faceted, gouraud and phong with [`Options::hide_backs`]): its setup,
+/// (with [`Options::hide_backs`], shading after the depth pass): its setup,
 /// triangle and attribute planes, the bits the setup loop would have made.
 /// Its id is [`LATE`] with the band and its index in the band's list.
 #[derive(Debug, Clone, Copy)]
@@ -410,12 +410,20 @@ fn late_id(band: usize, index: usize) -> u32 {
 }
 
 impl Frameset {
-    /// The late face `id` names, if it is a late id ([`LATE`]).
+    /// The late face `id` names, if it is a late id ([`LATE`]): out of
+    /// line, so that the setup ids' look-ups stay small where inlined.
     #[inline(always)]
     fn late(&self, id: u32) -> Option<&Late> {
         if id & LATE == 0 {
             return None;
         }
+        self.late_face(id)
+    }
+
+    /// [`Frameset::late`] of a late id.
+    #[cold]
+    #[inline(never)]
+    fn late_face(&self, id: u32) -> Option<&Late> {
         let band = ((id & !LATE) >> LATE_INDEX_BITS) as usize;
         let index = (id & ((1 << LATE_INDEX_BITS) - 1)) as usize;
         self.late.get(band)?.ready.get()?.get(index)
@@ -800,7 +808,7 @@ fn render_inner(
     let band_sample_rows = i64::from(rows_per_band) * i64::from(scene.samples);
     let n_bands = scene.height.div_ceil(rows_per_band) as usize;
     let direct = direct_flat(scene, options, want_surfaces);
-    let late_backs = late_backs(scene, options, want_surfaces, n_bands);
+    let late_backs = late_backs(scene, options, direct, want_surfaces, n_bands);
     scratch.progress.start(scene.height);
     build_setups(
         &ctx,
@@ -1853,8 +1861,10 @@ impl<'a> ChunkJob<'a> {
         bounds: ((i32, i32), (i32, i32)),
     ) {
         let one_side = self.one_side && self.ctx.scene.shading == Shading::Gouraud;
-        let planes = attr_planes(self.grid, one_side, sv, attrs, back, bounds);
-        out.attrs.extend_from_slice(&planes[..self.n_attrs]);
+        let n = self.n_attrs;
+        attr_planes(self.grid, one_side, sv, attrs, back, bounds, |planes| {
+            out.attrs.extend_from_slice(&planes[..n]);
+        });
     }
 
     /// Keeps a back face unset ([`Deferred`]) in `out`, binned; `false` if
@@ -1962,9 +1972,11 @@ impl<'a> ChunkJob<'a> {
 
 /// The attribute planes of a set-up triangle (screen vertices `sv`,
 /// attributes over `w` `attrs`, side `back`, sample bounds `bounds`), in
-/// the setup loop or in a band ([`Late`]). `one_side`: gouraud with one
-/// side lit, whose other side's planes are never read (the shader reads
-/// the side the setup shows) and are left zero.
+/// the setup loop or in a band ([`Late`]), given to `store` (not returned:
+/// returned, the setup loop's copy of them measured 40 instructions a
+/// triangle). `one_side`: gouraud with one side lit, whose other side's
+/// planes are never read (the shader reads the side the setup shows) and
+/// are left zero.
 #[inline(always)]
 fn attr_planes(
     grid: &Grid,
@@ -1973,14 +1985,19 @@ fn attr_planes(
     attrs: &[[f64; ATTRS]; 3],
     back: bool,
     bounds: ((i32, i32), (i32, i32)),
-) -> [Plane; ATTRS] {
+    store: impl FnOnce(&[Plane; ATTRS]),
+) {
     // The basis of `PlaneBasis::new` at the pixel positions, its vertex
     // order found on the snapped integers (the same bits).
     let basis = PlaneBasis::from_snapped(sv.map(|t| t.x.0), sv.map(|t| t.y.0));
-    let unread = match (one_side, back) {
-        (false, _) => 0..0,
-        (true, true) => 0..3,
-        (true, false) => 3..6,
+    let unread = if one_side {
+        if back {
+            0..3
+        } else {
+            3..6
+        }
+    } else {
+        0..0
     };
     // Every attribute's plane in f64 lanes (`PlaneBasis::planes`, the
     // bits of `plane` one at a time); the unread ones are left zero.
@@ -1993,7 +2010,7 @@ fn attr_planes(
     for plane in &mut planes[unread] {
         *plane = Plane::default();
     }
-    planes
+    store(&planes);
 }
 
 /// Makes `bins` `n` empty bins, keeping each bin's buffer.
@@ -2105,16 +2122,23 @@ fn uses_light_table(scene: &Scene, world: &World, options: &Options) -> bool {
             .all(|m| m.corner_slot.len() == m.corner_positions.len())
 }
 
-/// Whether a frame that is not [`direct_flat`] can keep its back faces
-/// unset ([`Options::hide_backs`]) and set up in a band those it cannot
-/// prove hidden ([`Late`]): faceted, gouraud and phong, shaded after the
-/// depth pass, no spheres (whose ids follow the setups'), no winners read
-/// back, and few enough bands for a late id.
-fn late_backs(scene: &Scene, options: &Options, want_ids: bool, n_bands: usize) -> bool {
-    matches!(
-        scene.shading,
-        Shading::Faceted | Shading::Gouraud | Shading::Phong
-    ) && options.deferred
+/// Whether a frame that is not [`direct_flat`] (`direct`) can keep its
+/// back faces unset ([`Options::hide_backs`]) and set up in a band those
+/// it cannot prove hidden ([`Late`]): shaded after the depth pass, one
+/// sample a pixel (where [`Deferred::bound`] proves most hidden before
+/// their setup; with more, every one is set up in the band, which measured
+/// 1 to 7 % more instructions than in order), no spheres (whose ids follow
+/// the setups'), no winners read back, and few enough bands for a late id.
+fn late_backs(
+    scene: &Scene,
+    options: &Options,
+    direct: bool,
+    want_ids: bool,
+    n_bands: usize,
+) -> bool {
+    !direct
+        && scene.samples == 1
+        && options.deferred
         && scene.spheres.is_empty()
         && !want_ids
         && n_bands <= LATE_BANDS
@@ -2157,7 +2181,7 @@ struct Bands<'a> {
     /// Set when a back face that `cull = "auto"` culled could have stored
     /// or tied a sample: the frame must be drawn again without culling.
     culled_shows: std::sync::atomic::AtomicBool,
-    /// Faceted, gouraud and phong with [`Options::hide_backs`]: what a
+    /// With [`Options::hide_backs`], shading after the depth pass: what a
     /// band needs to set up a back face it cannot prove hidden ([`Late`]).
     late: Option<LateSource<'a>>,
     /// Set when a band had more than [`LATE_PER_BAND`] late faces: the
@@ -2201,11 +2225,16 @@ impl LateSource<'_> {
             lit,
         );
         let one_side = self.one_side && ctx.scene.shading == Shading::Gouraud;
-        Late {
+        let mut late = Late {
             setup,
             draw,
-            attrs: attr_planes(grid, one_side, &sv, &over_w, back, (setup.cols, setup.rows)),
-        }
+            attrs: [Plane::default(); ATTRS],
+        };
+        let bounds = (setup.cols, setup.rows);
+        attr_planes(grid, one_side, &sv, &over_w, back, bounds, |p| {
+            late.attrs = *p
+        });
+        late
     }
 }
 
@@ -2702,11 +2731,12 @@ struct PixelShader<'a, const PHONG: bool> {
 impl<const PHONG: bool> Shader for PixelShader<'_, PHONG> {
     #[inline]
     fn shade(&self, id: u32, px: f32, py: f32) -> Vec3 {
-        let setup = self.s.set.setup(id);
-        let d = self.s.set.draw(id);
+        // One look-up for the setup, triangle and planes.
+        let Some((setup, &d, attrs)) = self.s.set.surface(id) else {
+            return Vec3::ZERO;
+        };
         let ctx = self.s.ctx;
         let inv_w = setup.inv_w.at(px, py);
-        let attrs = self.s.set.attrs(id);
         let p = attr3_of(&attrs[..3], px, py, inv_w);
         let interpolated = if PHONG {
             attr3_of(&attrs[3..6], px, py, inv_w).normalize_or_zero()
@@ -2896,10 +2926,12 @@ struct GouraudShader<'a> {
 impl Shader for GouraudShader<'_> {
     #[inline]
     fn shade(&self, id: u32, px: f32, py: f32) -> Vec3 {
-        let setup = self.s.set.setup(id);
+        let Some((setup, _, attrs)) = self.s.set.surface(id) else {
+            return Vec3::ZERO;
+        };
         let inv_w = setup.inv_w.at(px, py);
-        self.s
-            .attr3(id, if setup.back() { 3 } else { 0 }, px, py, inv_w)
+        let k = if setup.back() { 3 } else { 0 };
+        attr3_of(&attrs[k..k + 3], px, py, inv_w)
     }
 
     /// [`GouraudShader::shade`] clamped and rounded at each sample of the

@@ -378,20 +378,21 @@ fn open_tube() -> String {
     obj
 }
 
-/// Faceted, gouraud and phong keep back faces unset too
-/// ([`Options::hide_backs`]) and set up in a band those it cannot prove
-/// hidden, their attribute planes with them (`Late`, with ids of their
-/// own): the slanted open tube (its far wall's inside shows above the near
-/// wall, the rest hidden) and a double-sided quad (which ties everywhere:
-/// drawn again in order), at one and two samples, in bands of 8 rows on
-/// one and two threads, with and without gouraud's one-side lighting and
-/// vertex light table, and over frames of one renderer whose view moves:
-/// the bytes of the draw order.
+/// Frames shaded after their depth pass (faceted, gouraud and phong) with
+/// one sample a pixel keep back faces unset too ([`Options::hide_backs`])
+/// and set up in a band those it cannot prove hidden, their attribute
+/// planes with them (`Late`, with ids of their own): the slanted open tube
+/// (its far wall's inside shows above the near wall, the rest hidden) and
+/// a double-sided quad (which ties everywhere: drawn again in order), at
+/// one sample (two: in order, as flat's direct path is at one), in bands
+/// of 8 rows on one and two threads, with and without gouraud's one-side
+/// lighting and vertex light table, and over frames of one renderer whose
+/// view moves: the bytes of the draw order.
 #[test]
 fn back_faces_set_up_late_keep_every_modes_bytes() {
     let tube = open_tube();
     let quad = "v -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\nf 1 2 3 4\nf 4 3 2 1\n";
-    for shading in ["faceted", "gouraud", "phong"] {
+    for shading in ["flat", "faceted", "gouraud", "phong"] {
         for samples in [1, 2] {
             for (name, obj, eye) in [
                 ("tube", tube.as_str(), "[0, 3.5, 3.5]"),
@@ -429,7 +430,7 @@ fn back_faces_set_up_late_keep_every_modes_bytes() {
                     let mut renderer = scanline::render::Renderer::new(opts.threads);
                     let (fast, stats) = renderer.render(&loaded.scene, &world, &opts);
                     assert!(fast == plain, "{what}: {opts:?} changed the image");
-                    if name != "quad" {
+                    if name != "quad" && samples == 1 {
                         assert!(stats.hidden > 0, "{what}: some of the far wall is hidden");
                     }
                     // The next frames from elsewhere and back: nothing of

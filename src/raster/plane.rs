@@ -204,7 +204,7 @@ impl PlaneBasis {
     /// [`PlaneBasis::plane`] of each of the `N` values `v[corner][k]`, the
     /// same bits: the same IEEE operations in f64 lanes, two at a time
     /// (`N` even).
-    #[inline]
+    #[inline(always)]
     pub fn planes<const N: usize>(&self, v: &[[f64; N]; 3]) -> [Plane; N] {
         let [i0, i1, i2] = self.order;
         let mut out = [Plane::default(); N];
