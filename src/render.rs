@@ -3209,6 +3209,19 @@ pub fn surface_points(scene: &Scene, world: &World) -> Vec<Option<Vec3>> {
 mod tests {
     use super::*;
 
+    /// The world of one mesh placed as it is, with vertex normals.
+    fn world_of(mesh: &crate::mesh::Mesh) -> World {
+        World {
+            models: vec![crate::prepare::prepare_with(
+                &DMat4::IDENTITY,
+                30.0,
+                mesh,
+                true,
+            )],
+            vertex_normals: true,
+        }
+    }
+
     /// A band with more late back faces than its list holds
     /// ([`LATE_PER_BAND`], 8 here) draws the frame again in order: a tube's
     /// insides seen through its open end, the same bytes either way.
@@ -3232,15 +3245,7 @@ mod tests {
             &mut |_| Err("none".into()),
         )
         .unwrap();
-        let world = World {
-            models: vec![crate::prepare::prepare_with(
-                &DMat4::IDENTITY,
-                30.0,
-                &mesh,
-                true,
-            )],
-            vertex_normals: true,
-        };
+        let world = world_of(&mesh);
         for (shading, band_rows) in [("phong", 0), ("gouraud", 6), ("faceted", 0)] {
             let mut scene = Scene::parse(
                 &format!(
@@ -3278,15 +3283,7 @@ mod tests {
     #[test]
     fn progress_counts_every_row_of_every_frame() {
         let mesh = crate::prepare::tests::seam_mesh();
-        let world = World {
-            models: vec![crate::prepare::prepare_with(
-                &DMat4::IDENTITY,
-                30.0,
-                &mesh,
-                true,
-            )],
-            vertex_normals: true,
-        };
+        let world = world_of(&mesh);
         for shading in ["flat", "phong"] {
             let mut scene = Scene::parse(
                 &format!(
