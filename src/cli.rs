@@ -303,6 +303,7 @@ where
             if let Some(dir) = &terms {
                 // Before rendering, so that a bad folder leaves no image.
                 crate::output::make_folder("--terms", dir)?;
+                check_terms_spare_inputs(dir, &output, &inputs)?;
             }
             if reference {
                 if stats {
@@ -471,6 +472,39 @@ fn write_and_say(
         if s.samples == 1 { "" } else { "s" },
         elapsed.as_secs_f64() * 1e3
     );
+    Ok(())
+}
+
+/// Refuses `--terms DIR` where one of the term images it may write
+/// (`DIR/<output stem>.term-*.png`) is an input of the render, as
+/// `--output` refuses one.
+fn check_terms_spare_inputs(dir: &Path, output: &Path, inputs: &[PathBuf]) -> Result<(), Error> {
+    let stem = output.file_stem().map_or_else(
+        || "scanline".to_string(),
+        |s| s.to_string_lossy().into_owned(),
+    );
+    let Ok(dir) = std::fs::canonicalize(dir) else {
+        return Ok(());
+    };
+    for input in inputs {
+        let Ok(path) = std::fs::canonicalize(input) else {
+            continue;
+        };
+        let name = path.file_name().map(|n| n.to_string_lossy().into_owned());
+        let a_term = name
+            .as_deref()
+            .is_some_and(|n| n.starts_with(&format!("{stem}.term-")) && n.ends_with(".png"));
+        if a_term && path.parent() == Some(dir.as_path()) {
+            return Err(Error::Flag {
+                flag: "--terms".into(),
+                message: format!(
+                    "refusing to write term images into {}: {} is an input of this render",
+                    crate::error::shown(&dir),
+                    crate::error::shown(input)
+                ),
+            });
+        }
+    }
     Ok(())
 }
 

@@ -694,3 +694,39 @@ fn a_model_not_named_obj_and_a_model_without_a_path_say_so() {
         stderr(&o)
     );
 }
+
+/// `--terms DIR` refuses, before rendering, a folder where one of its
+/// images (`<stem>.term-*.png`) would replace an input, as `-o` does.
+#[test]
+fn term_images_never_replace_an_input() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::create_dir(dir.path().join("tt")).unwrap();
+    let model = dir.path().join("tt").join("z.term-ambient.png");
+    std::fs::copy(models("cube.obj"), &model).unwrap();
+    let before = std::fs::read(&model).unwrap();
+    std::fs::write(
+        dir.path().join("z.toml"),
+        "width = 8\nheight = 6\n[[model]]\npath = \"tt/z.term-ambient.png\"\n",
+    )
+    .unwrap();
+    let o = run(dir.path(), &["render", "z.toml", "--terms", "tt"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("--terms: refusing to write term images into"),
+        "{}",
+        stderr(&o)
+    );
+    assert_eq!(
+        std::fs::read(&model).unwrap(),
+        before,
+        "the input is untouched"
+    );
+    assert!(!dir.path().join("z.png").exists(), "nothing rendered");
+    // Another stem writes beside it.
+    let o = run(
+        dir.path(),
+        &["render", "z.toml", "-o", "y.png", "--terms", "tt"],
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(dir.path().join("tt").join("y.term-ambient.png").exists());
+}
