@@ -128,7 +128,7 @@ impl fmt::Write for Escaped<'_, '_> {
     }
 }
 
-/// A path as messages show it: [`Path::display`] with each control
+/// A path as messages show it: [`std::path::Path::display`] with each control
 /// character escaped, as [`Error`]'s messages show names (a file named
 /// with an escape sequence cannot drive the terminal).
 pub fn shown(path: &std::path::Path) -> Shown<'_> {

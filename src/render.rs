@@ -102,7 +102,9 @@ pub struct Options {
     /// attributes: set up with their planes in the band, which keeps them
     /// for its shading), and a depth tie with a sample already
     /// drawn (which the draw order decides) makes the frame be drawn again
-    /// in order with this off. Else every triangle in draw order.
+    /// in order with this off. A frame shaded after its depth pass with
+    /// more than 4096 bands (one-row bands of a very tall image) draws
+    /// every triangle in order, as does any with this off.
     pub hide_backs: bool,
 }
 
@@ -444,6 +446,19 @@ impl Frameset {
             chunk.draws.get(i)?,
             chunk.attrs.get(i * n..(i + 1) * n)?,
         ))
+    }
+
+    /// [`Frameset::surface`] without the triangle (not read: gouraud reads
+    /// its colours' planes only).
+    #[inline(always)]
+    fn setup_and_planes(&self, id: u32) -> Option<(&Setup, &[Plane])> {
+        if let Some(l) = self.late(id) {
+            return Some((&l.setup, l.attrs.get(..self.n_attrs)?));
+        }
+        let chunk = self.chunks.get((id >> self.local_bits) as usize)?;
+        let i = (id & ((1 << self.local_bits) - 1)) as usize;
+        let n = self.n_attrs;
+        Some((chunk.setups.get(i)?, chunk.attrs.get(i * n..(i + 1) * n)?))
     }
 
     /// Makes the late lists ready for a frame of `n_bands` bands: last
@@ -808,7 +823,9 @@ fn render_inner(
     let band_sample_rows = i64::from(rows_per_band) * i64::from(scene.samples);
     let n_bands = scene.height.div_ceil(rows_per_band) as usize;
     let direct = direct_flat(scene, options, want_surfaces);
-    let late_backs = late_backs(scene, options, direct, want_surfaces, n_bands);
+    // One flag for the setup loop (which keeps the back faces and their
+    // triangles) and the bands (which set them up late): they must agree.
+    let late = options.hide_backs && late_backs(scene, options, direct, want_surfaces, n_bands);
     scratch.progress.start(scene.height);
     build_setups(
         &ctx,
@@ -819,7 +836,7 @@ fn render_inner(
         n_bands,
         direct && options.eager_front,
         !direct,
-        (direct || late_backs) && options.hide_backs,
+        (direct && options.hide_backs) || late,
         scratch,
         &mut stats,
     );
@@ -859,7 +876,7 @@ fn render_inner(
         progress,
         tie: std::sync::atomic::AtomicBool::new(false),
         culled_shows: std::sync::atomic::AtomicBool::new(false),
-        late: (late_backs && options.hide_backs).then(|| LateSource {
+        late: late.then(|| LateSource {
             ctx: &ctx,
             frames: model_frames,
             vertex_light: light_table.then_some(&vertex_light[..]),
@@ -2456,7 +2473,8 @@ impl Bands<'_> {
                 }
                 if let (Some(list), Some(slot)) = (late, self.set.late.get(b)) {
                     // Each band sets its own once a frame.
-                    let _ = slot.ready.set(list);
+                    let set = slot.ready.set(list);
+                    debug_assert!(set.is_ok(), "band {b} set its late faces twice");
                 }
                 // Whether a back face that `auto` culled could have stored
                 // or tied a sample of the band as drawn (everything else
@@ -2926,7 +2944,7 @@ struct GouraudShader<'a> {
 impl Shader for GouraudShader<'_> {
     #[inline]
     fn shade(&self, id: u32, px: f32, py: f32) -> Vec3 {
-        let Some((setup, _, attrs)) = self.s.set.surface(id) else {
+        let Some((setup, attrs)) = self.s.set.setup_and_planes(id) else {
             return Vec3::ZERO;
         };
         let inv_w = setup.inv_w.at(px, py);
@@ -2939,7 +2957,7 @@ impl Shader for GouraudShader<'_> {
     /// bits: `Plane::at` is `at_row(row(py), px)`).
     #[inline]
     fn shade_run_u8(&self, id: u32, grid: &Grid, c0: i64, py: f32, out: &mut [u8]) {
-        let Some((setup, _, attrs)) = self.s.set.surface(id) else {
+        let Some((setup, attrs)) = self.s.set.setup_and_planes(id) else {
             return;
         };
         let k0 = if setup.back() { 3 } else { 0 };
