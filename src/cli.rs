@@ -58,9 +58,17 @@ impl From<Error> for Failure {
 
 /// scanline: an exact CPU scanline rasterizer for Wavefront OBJ models.
 ///
-/// Without a command, renders the bundled default model to scanline.png.
+/// Without a command, renders the bundled default model to scanline.png;
+/// `scanline FILE [flags]` (a .obj or .toml file) is `scanline render FILE
+/// [flags]`.
 #[derive(Debug, Parser)]
-#[command(name = "scanline", version, about, long_about = None)]
+#[command(
+    name = "scanline",
+    version,
+    about,
+    long_about = None,
+    after_help = "A file in place of the command renders it: `scanline model.obj -o m.png` is `scanline render model.obj -o m.png`."
+)]
 pub struct Args {
     /// What to do.
     #[command(subcommand)]
@@ -254,6 +262,10 @@ where
     I: IntoIterator<Item = T>,
     T: Into<OsString> + Clone,
 {
+    let mut args: Vec<OsString> = args.into_iter().map(Into::into).collect();
+    if args.get(1).is_some_and(|a| names_a_file_to_render(a)) {
+        args.insert(1, "render".into());
+    }
     match Args::try_parse_from(args) {
         Ok(a) => Ok(Some(a)),
         Err(e) => match e.kind() {
@@ -264,6 +276,25 @@ where
             _ => Err(Failure::Usage(e.render().to_string())),
         },
     }
+}
+
+/// Whether the first argument is a file to render rather than a command
+/// (`scanline bunny.obj`): not a command's name or a flag, and named
+/// `.obj` or `.toml` or an existing file.
+fn names_a_file_to_render(first: &OsString) -> bool {
+    use clap::CommandFactory;
+    let text = first.to_string_lossy();
+    let command = Args::command();
+    let a_command = text == "help"
+        || command
+            .get_subcommands()
+            .any(|c| c.get_name() == text || c.get_all_aliases().any(|a| a == text));
+    let ext = Path::new(first)
+        .extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase());
+    !a_command
+        && !text.starts_with('-')
+        && (matches!(ext.as_deref(), Some("obj" | "toml")) || Path::new(first).is_file())
 }
 
 /// Runs the command line.

@@ -730,3 +730,37 @@ fn term_images_never_replace_an_input() {
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     assert!(dir.path().join("tt").join("y.term-ambient.png").exists());
 }
+
+/// A file in place of the command renders it (`scanline cube.obj` is
+/// `scanline render cube.obj`); a mistyped command is still clap's usage
+/// error, and a missing file a failure naming it.
+#[test]
+fn a_file_in_place_of_the_command_is_rendered() {
+    let dir = tempfile::tempdir().unwrap();
+    let cube = models("cube.obj");
+    let o = run(
+        dir.path(),
+        &[&cube, "--width", "10", "--height", "8", "-o", "c.png"],
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let frame = scanline::output::read_png(&dir.path().join("c.png")).unwrap();
+    assert_eq!((frame.width, frame.height), (10, 8));
+    let o = run(dir.path(), &["nothere.obj"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).contains("nothere.obj: No such file"),
+        "{}",
+        stderr(&o)
+    );
+    let o = run(dir.path(), &["rendr", &cube]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("unrecognized subcommand 'rendr'"),
+        "{}",
+        stderr(&o)
+    );
+    let o = run(dir.path(), &["--help"]);
+    assert!(
+        String::from_utf8_lossy(&o.stdout).contains("A file in place of the command renders it")
+    );
+}
