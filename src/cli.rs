@@ -263,7 +263,7 @@ where
     T: Into<OsString> + Clone,
 {
     let mut args: Vec<OsString> = args.into_iter().map(Into::into).collect();
-    if args.get(1).is_some_and(|a| names_a_file_to_render(a)) {
+    if args.get(1).is_some_and(names_a_file_to_render) {
         args.insert(1, "render".into());
     }
     match Args::try_parse_from(args) {
