@@ -2,7 +2,9 @@
 //! project and snap, triangle setup in draw order, binning into horizontal
 //! bands, then per band (in parallel) the depth pass and the shading of the
 //! winners (SCENE.md, all sections; "Exactness of every shortcut" for the
-//! [`Options`]).
+//! [`Options`]). Back faces wait unset until a band has drawn the rest, and
+//! one it cannot prove hidden is set up there (with its attribute planes,
+//! as a late face with an id of the band's: `Late`).
 
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::OnceLock;
