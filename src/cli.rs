@@ -559,11 +559,12 @@ fn check_stdout_takes_png() -> Result<(), Error> {
 
 /// `<input stem>.png` in the current folder.
 pub fn default_output(input: &Path) -> PathBuf {
-    let stem = input
+    // The stem's own bytes (a name that is not UTF-8 keeps them).
+    let mut name = input
         .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "scanline".into());
-    PathBuf::from(format!("{stem}.png"))
+        .map_or_else(|| OsString::from("scanline"), std::ffi::OsStr::to_os_string);
+    name.push(".png");
+    PathBuf::from(name)
 }
 
 fn render_to(
@@ -924,6 +925,27 @@ pub fn json_string(text: &str) -> String {
 mod tests {
     #![allow(clippy::unwrap_used)]
     use super::*;
+
+    /// The default output is the input's stem with `.png`, in the current
+    /// folder, the stem's bytes kept (a Latin-1 name gave `\u{FFFD}.png`).
+    #[test]
+    fn the_default_output_keeps_the_stems_bytes() {
+        assert_eq!(
+            default_output(Path::new("m/bunny.obj")),
+            PathBuf::from("bunny.png")
+        );
+        assert_eq!(
+            default_output(Path::new("s.scene.toml")),
+            PathBuf::from("s.scene.png")
+        );
+        #[cfg(unix)]
+        {
+            use std::os::unix::ffi::OsStrExt;
+            let odd = std::ffi::OsStr::from_bytes(b"d/\xffbad.obj");
+            let out = default_output(Path::new(odd));
+            assert_eq!(out.as_os_str().as_bytes(), b"\xffbad.png");
+        }
+    }
 
     /// JSON strings escape what JSON requires and keep the rest as UTF-8:
     /// `{:?}` wrote `\u{301}` (a combining accent, as macOS names `cafe`
