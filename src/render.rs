@@ -2143,11 +2143,12 @@ fn uses_light_table(scene: &Scene, world: &World, options: &Options) -> bool {
 
 /// Whether a frame that is not [`direct_flat`] (`direct`) can keep its
 /// back faces unset ([`Options::hide_backs`]) and set up in a band those
-/// it cannot prove hidden ([`Late`]): shaded after the depth pass, one
-/// sample a pixel (where [`Deferred::bound`] proves most hidden before
-/// their setup; with more, every one is set up in the band, which measured
-/// 1 to 7 % more instructions than in order), no spheres (whose ids follow
-/// the setups'), no winners read back, and few enough bands for a late id.
+/// it cannot prove hidden ([`Late`]): shaded after the depth pass, a power
+/// of two samples a pixel side (where [`Deferred::bound`] proves most
+/// hidden before their setup; with 3, 5 and the like it is `+inf`, every
+/// one was set up in the band, and that measured 1 to 7 % more
+/// instructions than in order), no spheres (whose ids follow the setups'),
+/// no winners read back, and few enough bands for a late id.
 fn late_backs(
     scene: &Scene,
     options: &Options,
@@ -2156,7 +2157,7 @@ fn late_backs(
     n_bands: usize,
 ) -> bool {
     !direct
-        && scene.samples == 1
+        && scene.samples.is_power_of_two()
         && options.deferred
         && scene.spheres.is_empty()
         && !want_ids

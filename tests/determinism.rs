@@ -378,13 +378,13 @@ fn open_tube() -> String {
     obj
 }
 
-/// Frames shaded after their depth pass (faceted, gouraud and phong) with
-/// one sample a pixel keep back faces unset too ([`Options::hide_backs`])
+/// Frames shaded after their depth pass, with a power of two samples a
+/// pixel side, keep back faces unset too ([`Options::hide_backs`])
 /// and set up in a band those it cannot prove hidden, their attribute
 /// planes with them (`Late`, with ids of their own): the slanted open tube
 /// (its far wall's inside shows above the near wall, the rest hidden) and
 /// a double-sided quad (which ties everywhere: drawn again in order), at
-/// one sample (two: in order, as flat's direct path is at one), in bands
+/// one sample and 2x2 (flat: its direct path at one, late faces at 2x2), in bands
 /// of 8 rows on one and two threads, with and without gouraud's one-side
 /// lighting and vertex light table, and over frames of one renderer whose
 /// view moves: the bytes of the draw order.
@@ -430,7 +430,7 @@ fn back_faces_set_up_late_keep_every_modes_bytes() {
                     let mut renderer = scanline::render::Renderer::new(opts.threads);
                     let (fast, stats) = renderer.render(&loaded.scene, &world, &opts);
                     assert!(fast == plain, "{what}: {opts:?} changed the image");
-                    if name != "quad" && samples == 1 {
+                    if name != "quad" {
                         assert!(stats.hidden > 0, "{what}: some of the far wall is hidden");
                     }
                     // The next frames from elsewhere and back: nothing of

@@ -230,8 +230,10 @@ impl Deferred {
 /// The setup's `f32` plane and its evaluation `v0 + b (py - y0) + a (px -
 /// x0)` differ from it by at most `4.01 * 2^-24 (|v0| + |a| |px - x0| + |b|
 /// |py - y0|)`: the rounding of `v0`, `a` and `b` to `f32`, of the two
-/// products and two sums (with one sample a pixel at an on-screen anchor,
-/// `px`, `x0` and their difference are exact in `f32`), and the `f64`
+/// products and two sums (with a power of two samples a pixel side, at
+/// most 16, and an on-screen anchor, the sample's `px = (c + 0.5) / s`, the
+/// anchor's `x0` (a multiple of 1/256 below 2^14) and their difference are
+/// exact in `f32`), and the `f64`
 /// gradient's own error (below `2^-49` of the bound below). With `D` the
 /// largest difference of the three `1/w` and `W x H` the triangle's extent
 /// in pixels, `|a| <= 2 D H / |det|` and `|b| <= 2 D W / |det|` (Cramer's
@@ -255,7 +257,7 @@ pub fn defer(v: &[ScreenVertex; 3], area2: i64, grid: &Grid, tag: u32) -> Option
     }
     let (cols, rows, _, whole) = bounds(x, y, grid)?;
     let inv_w = v.map(|t| t.inv_w);
-    let bound = if whole && grid.samples == 1 {
+    let bound = if whole && grid.samples.is_power_of_two() {
         let most = inv_w[0].max(inv_w[1]).max(inv_w[2]);
         let least = inv_w[0].min(inv_w[1]).min(inv_w[2]);
         let size = inv_w[0].abs().max(inv_w[1].abs()).max(inv_w[2].abs());
@@ -264,11 +266,12 @@ pub fn defer(v: &[ScreenVertex; 3], area2: i64, grid: &Grid, tag: u32) -> Option
             let e = (a[0].max(a[1]).max(a[2]) - a[0].min(a[1]).min(a[2])) as f64;
             e / 256.0
         };
-        // Exact: on screen, `area2` is below 2^45 (with one sample a pixel
-        // the grid is the snapped coordinates).
+        // Exact: on screen, `area2` (of the snapped coordinates, in 1/256
+        // pixel) is below 2^45. The extents too are in pixels, whatever
+        // the samples.
         #[allow(clippy::cast_precision_loss)]
         let det = area2.unsigned_abs() as f64 / 65536.0;
-        let (w, h) = (extent(x), extent(y));
+        let (w, h) = (extent(v.map(|t| t.x.0)), extent(v.map(|t| t.y.0)));
         let slope = 4.0 * (most - least) * w * h / det;
         // The relative error terms above hold for normal f32 values only:
         // a subnormal `v0`, `a`, `b` or product is rounded by up to half

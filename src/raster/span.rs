@@ -1794,9 +1794,18 @@ mod tests {
     fn a_deferred_bound_is_above_every_depth_drawn() {
         use crate::raster::{defer, signed_area2};
         let mut rnd = uniform(31);
-        let grid = Grid::new(61, 37, 1);
         let (mut checked, mut tight, mut slivers, mut extreme) = (0, 0, 0, 0);
-        for n in 0..6000 {
+        let mut supersampled = 0;
+        for n in 0..8000 {
+            // One sample a pixel, and 2, 4 and 16 a side (sample centres
+            // between pixel centres, exact in f32 as with one).
+            let samples = [1, 1, 2, 4, 1, 16, 2, 1][n % 8];
+            let grid = Grid::new(61, 37, samples);
+            // The sample centre at or before `x` (pixels).
+            let centre = |x: f64| {
+                let s = f64::from(samples);
+                ((x * s).floor() + 0.5) / s
+            };
             let size = [1.5, 4.0, 12.0, 60.0][n % 4];
             let (cx, cy) = (rnd(56.0) + 2.0, rnd(32.0) + 2.0);
             let mut p = [0; 3].map(|_| (cx + rnd(size), cy + rnd(size)));
@@ -1816,7 +1825,7 @@ mod tests {
                 // nearest depth, and the far apex a hair off it: the
                 // gradient across is huge and its terms cancel along the
                 // edge, where the plane is at its largest.
-                let (x0, y0) = ((rnd(20.0)).floor() + 0.5, (rnd(10.0)).floor() + 0.5);
+                let (x0, y0) = (centre(rnd(20.0)), centre(rnd(10.0)));
                 let k = [4.0, 8.0, 12.0][n % 3];
                 let hair = [1.0, 2.0, 5.0][n / 3 % 3] / 256.0;
                 p = [
@@ -1827,7 +1836,7 @@ mod tests {
             } else if n % 3 == 1 {
                 // Vertices at sample centres: a sample where the plane
                 // takes a vertex's value, rounded to f32.
-                p = p.map(|(x, y)| (x.floor() + 0.5, y.floor() + 0.5));
+                p = p.map(|(x, y)| (centre(x), centre(y)));
             }
             // Depths from flat to steep (w from 0.01 to 100).
             let (near, depth) = [(0.5, 0.01), (0.01, 10.0), (0.3, 0.3), (1e-4, 1e-5)][n / 4 % 4];
@@ -1865,7 +1874,7 @@ mod tests {
             };
             assert!(
                 kept.bound.is_finite() || scale > 1.0,
-                "case {n}: on screen, one sample"
+                "case {n}: on screen, {samples} samples"
             );
             for coverage in [Coverage::Auto, Coverage::Spans] {
                 let mut band = Band::default();
@@ -1882,8 +1891,13 @@ mod tests {
                 if most == f64::NEG_INFINITY {
                     continue;
                 }
-                assert!(most <= kept.bound, "case {n}: {most} above {}", kept.bound);
+                assert!(
+                    most <= kept.bound,
+                    "case {n} ({samples} samples): {most} above {}",
+                    kept.bound
+                );
                 checked += 1;
+                supersampled += usize::from(samples > 1);
                 let top = v.iter().map(|t| t.inv_w).fold(0.0, f64::max);
                 tight += usize::from(kept.bound - top < 1e-4 * top);
                 extreme += usize::from(scale != 1.0 && kept.bound.is_finite());
@@ -1891,8 +1905,12 @@ mod tests {
             }
         }
         assert!(
-            checked > 4000 && tight > 400 && slivers > 800 && extreme > 1500,
-            "{checked} {tight} {slivers} {extreme}"
+            checked > 5000
+                && tight > 500
+                && slivers > 1000
+                && extreme > 2000
+                && supersampled > 2000,
+            "{checked} {tight} {slivers} {extreme} {supersampled}"
         );
     }
 
