@@ -94,8 +94,9 @@ pub struct Options {
     /// nothing else can be drawn, so the rest of the frame is the
     /// background. Else every sample.
     pub clear_touched: bool,
-    /// One sample a pixel, no spheres and no winners read back (the direct
-    /// flat path, and frames shaded after their depth pass): back faces (but clipped ones, drawn in order)
+    /// No spheres and no winners read back, and one sample a pixel (the
+    /// direct flat path) or a power of two a side (frames shaded after
+    /// their depth pass): back faces (but clipped ones, drawn in order)
     /// are kept unset (their vertices, bounds and a bound on their depth:
     /// [`Deferred`]) and drawn after every other triangle of the band, and
     /// one that is behind the depths already there wherever it could cover
