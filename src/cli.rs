@@ -510,10 +510,7 @@ fn write_and_say(
 /// (`DIR/<output stem>.term-*.png`) is an input of the render, as
 /// `--output` refuses one.
 fn check_terms_spare_inputs(dir: &Path, output: &Path, inputs: &[PathBuf]) -> Result<(), Error> {
-    let stem = output.file_stem().map_or_else(
-        || "scanline".to_string(),
-        |s| s.to_string_lossy().into_owned(),
-    );
+    let stem = crate::explain::term_stem(output);
     let Ok(dir) = std::fs::canonicalize(dir) else {
         return Ok(());
     };

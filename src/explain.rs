@@ -1101,11 +1101,16 @@ pub fn write_term_images(
 ) -> Result<Vec<PathBuf>> {
     let scene = &loaded.scene;
     let world = World::new(loaded, World::needs_vertex_normals(scene.shading));
-    let stem = output.file_stem().map_or_else(
+    term_images(scene, &world, light)?.write(dir, &term_stem(output))
+}
+
+/// The stem of the term images named after the image `output`: theirs are
+/// `<stem>.term-<label>.png`.
+pub fn term_stem(output: &Path) -> String {
+    output.file_stem().map_or_else(
         || "scanline".to_string(),
         |s| s.to_string_lossy().into_owned(),
-    );
-    term_images(scene, &world, light)?.write(dir, &stem)
+    )
 }
 
 /// `scanline explain`: [`explain_pixel`] of a loaded scene.

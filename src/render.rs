@@ -441,8 +441,8 @@ impl Frameset {
         if let Some(l) = self.late(id) {
             return Some((&l.setup, &l.draw, l.attrs.get(..self.n_attrs)?));
         }
-        let chunk = self.chunks.get((id >> self.local_bits) as usize)?;
-        let i = (id & ((1 << self.local_bits) - 1)) as usize;
+        let (c, i) = self.split(id);
+        let chunk = self.chunks.get(c)?;
         let n = self.n_attrs;
         Some((
             chunk.setups.get(i)?,
@@ -458,8 +458,8 @@ impl Frameset {
         if let Some(l) = self.late(id) {
             return Some((&l.setup, l.attrs.get(..self.n_attrs)?));
         }
-        let chunk = self.chunks.get((id >> self.local_bits) as usize)?;
-        let i = (id & ((1 << self.local_bits) - 1)) as usize;
+        let (c, i) = self.split(id);
+        let chunk = self.chunks.get(c)?;
         let n = self.n_attrs;
         Some((chunk.setups.get(i)?, chunk.attrs.get(i * n..(i + 1) * n)?))
     }
@@ -478,11 +478,20 @@ impl Frameset {
         }
     }
 
+    /// The chunk number and index in it of setup `id`.
+    #[inline(always)]
+    fn split(&self, id: u32) -> (usize, usize) {
+        (
+            (id >> self.local_bits) as usize,
+            (id & ((1 << self.local_bits) - 1)) as usize,
+        )
+    }
+
     /// The chunk and index of setup `id`.
     #[inline]
     fn locate(&self, id: u32) -> (&Chunk, usize) {
-        let chunk = &self.chunks[(id >> self.local_bits) as usize];
-        (chunk, (id & ((1 << self.local_bits) - 1)) as usize)
+        let (c, i) = self.split(id);
+        (&self.chunks[c], i)
     }
 
     /// Setup `id` (or late face `id`'s).
@@ -830,7 +839,7 @@ fn render_inner(
     // triangles) and the bands (which set them up late): they must agree.
     let late = options.hide_backs && late_backs(scene, options, direct, want_surfaces, n_bands);
     scratch.progress.start(scene.height);
-    build_setups(
+    let light_table = build_setups(
         &ctx,
         &grid,
         &clip_from_world,
@@ -843,7 +852,6 @@ fn render_inner(
         scratch,
         &mut stats,
     );
-    let light_table = uses_light_table(scene, world, options);
     frame.resize(scene.width, scene.height);
     let spheres = sphere::prepare_spheres(scene, &clip_from_world);
     let threads = rayon::current_num_threads().max(1);
@@ -1240,9 +1248,23 @@ struct ModelFrame {
     light_base: usize,
 }
 
+impl ModelFrame {
+    /// The part of the frame's vertex light table that `model` (this
+    /// frame's model) reads.
+    #[inline]
+    fn vertex_light<'t>(
+        &self,
+        table: &'t [[f32; ATTRS]],
+        model: &WorldModel,
+    ) -> &'t [[f32; ATTRS]] {
+        &table[self.light_base..self.light_base + model.light_keys.len()]
+    }
+}
+
 /// Transforms every vertex and sets up every triangle of the frame into
 /// `set` (in parallel chunks, in draw order), binning each setup into the
-/// bands of `band_sample_rows` sample rows its rows touch.
+/// bands of `band_sample_rows` sample rows its rows touch. Returns whether
+/// the corners read the frame's vertex light table (gouraud, filled here).
 #[allow(clippy::too_many_arguments)]
 fn build_setups(
     ctx: &ShadeContext<'_>,
@@ -1256,7 +1278,7 @@ fn build_setups(
     defer_backs: bool,
     scratch: &mut Scratch,
     stats: &mut Stats,
-) {
+) -> bool {
     let scene = ctx.scene;
     let volume = ClipVolume {
         near: f64::from(scene.camera.near),
@@ -1310,7 +1332,11 @@ fn build_setups(
     }
     scratch.set.touched = touched_bounds(models, &frames, clip_from_world, &volume, grid.samples);
     // Gouraud: every distinct vertex colour once, both sides (in parallel).
-    let light_table = uses_light_table(scene, ctx.world, options);
+    let light_table = options.vertex_light_table
+        && scene.shading == Shading::Gouraud
+        && models
+            .iter()
+            .all(|m| m.corner_slot.len() == m.corner_positions.len());
     if light_table {
         light_vertices(ctx, &frames, light_base, &mut scratch.vertex_light);
     }
@@ -1367,6 +1393,7 @@ fn build_setups(
         stats.faces_shaded += c.stats.faces_shaded;
     }
     scratch.model_frames = frames;
+    light_table
 }
 
 /// The sample columns and rows (inclusive) that hold the bounds of every
@@ -1741,9 +1768,7 @@ impl<'a> ChunkJob<'a> {
         let first = range.start;
         let tris = &model.triangles[range.clone()];
         let tri_verts = &model.triangle_vertices[range];
-        let lit = self
-            .vertex_light
-            .map(|t| &t[mf.light_base..mf.light_base + model.light_keys.len()]);
+        let lit = self.vertex_light.map(|t| mf.vertex_light(t, model));
         for (t, (tri, vi)) in tris.iter().zip(tri_verts).enumerate() {
             // A mesh's vertices are shared by triangles far apart in its
             // order: start loading those of a triangle a few ahead.
@@ -1880,7 +1905,7 @@ impl<'a> ChunkJob<'a> {
         back: bool,
         bounds: ((i32, i32), (i32, i32)),
     ) {
-        let one_side = self.one_side && self.ctx.scene.shading == Shading::Gouraud;
+        let one_side = one_side_planes(self.one_side, self.ctx.scene.shading);
         let n = self.n_attrs;
         attr_planes(self.grid, one_side, sv, attrs, back, bounds, |planes| {
             out.attrs.extend_from_slice(&planes[..n]);
@@ -1988,6 +2013,12 @@ impl<'a> ChunkJob<'a> {
         }
         true
     }
+}
+
+/// Whether a triangle's planes are made for the side it shows only:
+/// gouraud with [`Options::one_side`] (`one_side`).
+fn one_side_planes(one_side: bool, shading: Shading) -> bool {
+    one_side && shading == Shading::Gouraud
 }
 
 /// The attribute planes of a set-up triangle (screen vertices `sv`,
@@ -2131,17 +2162,6 @@ fn project(clip: DVec4, volume: &ClipVolume) -> ScreenVertex {
     }
 }
 
-/// Gouraud: whether the frame lights each distinct vertex colour once
-/// into a table that the corners read ([`Options::vertex_light_table`]).
-fn uses_light_table(scene: &Scene, world: &World, options: &Options) -> bool {
-    options.vertex_light_table
-        && scene.shading == Shading::Gouraud
-        && world
-            .models
-            .iter()
-            .all(|m| m.corner_slot.len() == m.corner_positions.len())
-}
-
 /// Whether a frame that is not [`direct_flat`] (`direct`) can keep its
 /// back faces unset ([`Options::hide_backs`]) and set up in a band those
 /// it cannot prove hidden ([`Late`]): shaded after the depth pass, a power
@@ -2235,7 +2255,7 @@ impl LateSource<'_> {
         let lit = self
             .vertex_light
             .zip(self.frames.get(draw.model as usize))
-            .map(|(table, mf)| &table[mf.light_base..mf.light_base + model.light_keys.len()]);
+            .map(|(table, mf)| mf.vertex_light(table, model));
         let over_w = triangle_attrs(
             ctx,
             model,
@@ -2245,7 +2265,7 @@ impl LateSource<'_> {
             self.one_side.then_some(back),
             lit,
         );
-        let one_side = self.one_side && ctx.scene.shading == Shading::Gouraud;
+        let one_side = one_side_planes(self.one_side, ctx.scene.shading);
         let mut late = Late {
             setup,
             draw,
