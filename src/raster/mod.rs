@@ -268,10 +268,12 @@ pub fn defer(v: &[ScreenVertex; 3], area2: i64, grid: &Grid, tag: u32) -> Option
         };
         // Exact: on screen, `area2` (of the snapped coordinates, in 1/256
         // pixel) is below 2^45. The extents too are in pixels, whatever
-        // the samples.
+        // the samples: the grid's over `s`, a power of two (exact).
         #[allow(clippy::cast_precision_loss)]
         let det = area2.unsigned_abs() as f64 / 65536.0;
-        let (w, h) = (extent(v.map(|t| t.x.0)), extent(v.map(|t| t.y.0)));
+        #[allow(clippy::cast_precision_loss)]
+        let per_px = 1.0 / s as f64;
+        let (w, h) = (extent(x) * per_px, extent(y) * per_px);
         let slope = 4.0 * (most - least) * w * h / det;
         // The relative error terms above hold for normal f32 values only:
         // a subnormal `v0`, `a`, `b` or product is rounded by up to half
