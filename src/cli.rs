@@ -284,17 +284,18 @@ where
 fn names_a_file_to_render(first: &OsString) -> bool {
     use clap::CommandFactory;
     let text = first.to_string_lossy();
-    let command = Args::command();
-    let a_command = text == "help"
-        || command
-            .get_subcommands()
-            .any(|c| c.get_name() == text || c.get_all_aliases().any(|a| a == text));
     let ext = Path::new(first)
         .extension()
         .map(|e| e.to_string_lossy().to_ascii_lowercase());
-    !a_command
-        && !text.starts_with('-')
-        && (matches!(ext.as_deref(), Some("obj" | "toml")) || Path::new(first).is_file())
+    let a_file = !text.starts_with('-')
+        && (matches!(ext.as_deref(), Some("obj" | "toml")) || Path::new(first).is_file());
+    // The commands' names are looked up only for a file's name (a file
+    // named `render` beside the user is still the command).
+    a_file
+        && text != "help"
+        && !Args::command()
+            .get_subcommands()
+            .any(|c| c.get_name() == text || c.get_all_aliases().any(|a| a == text))
 }
 
 /// Runs the command line.
