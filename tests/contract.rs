@@ -144,6 +144,79 @@ fn nearest_surface_wins_and_exact_ties_go_to_the_earlier_face() {
     }
 }
 
+/// A fold: two faces share the edge AB and lie on the same side of it,
+/// face 0 farther and face 1 nearer. At a pixel centre exactly on AB both
+/// cover it (it is a left edge of both) at exactly the same depth, so face
+/// 0 wins there though face 1 is nearer everywhere else (SCENE.md
+/// "Coverage and depth": planes through the snapped positions, the lower
+/// face index on a tie). A and B are at pixel centres, with four more
+/// centres between them; in every shading mode, winding, sample count and
+/// thread count, and in the reference.
+#[test]
+fn a_fold_ties_on_its_shared_edge_and_the_lower_face_wins() {
+    // Eye at z = 1, 90 degrees, 16 x 16: the point (x, y, 0) is at pixel
+    // (8 (x + 1), 8 (1 - y)). A at (4.5, 2.5), B at (9.5, 12.5).
+    let (a, b) = ("-0.4375 0.6875 0", "0.1875 -0.5625 0");
+    let on_ab = [(5u32, 4u32), (6, 6), (7, 8), (8, 10)];
+    let mtl = "newmtl red\nKa 1 0 0\nKd 0 0 0\nKs 0 0 0\nNs 1\nnewmtl green\nKa 0 1 0\nKd 0 0 0\nKs 0 0 0\nNs 1\n";
+    let mut seen = 0;
+    for winding in 0..4 {
+        let far = if winding & 1 == 0 { "1 2 3" } else { "2 1 3" };
+        let near = if winding & 2 == 0 { "1 2 4" } else { "2 1 4" };
+        let obj = format!(
+            "mtllib m.mtl\nv {a}\nv {b}\nv 0.7 -0.2 -0.3\nv 0.6 0.3 0.3\n\
+             usemtl red\nf {far}\nusemtl green\nf {near}\n"
+        );
+        for shading in ["flat", "faceted", "gouraud", "phong"] {
+            for samples in [1, 3] {
+                let scene = format!(
+                    "width = 16\nheight = 16\nsamples = {samples}\nshading = \"{shading}\"\n\
+                     cull = \"none\"\nambient = [1, 1, 1]\n\
+                     [camera]\neye = [0, 0, 1]\ntarget = [0, 0, 0]\nfov_y_deg = 90\n\
+                     [[model]]\npath = \"fold.obj\"\nfit = false\n"
+                );
+                let dir = SceneDir::new(&[("fold.obj", &obj), ("m.mtl", mtl), ("s.toml", &scene)]);
+                let loaded = dir.load("s.toml");
+                let reference = scanline::reference::render(&loaded.scene, &loaded.meshes);
+                for threads in [1, 2] {
+                    for band_rows in [0, 1, 5] {
+                        let case = format!("winding {winding}, {shading}, {samples} samples, {threads} threads, band rows {band_rows}");
+                        let (f, _, surfaces) = render_full(
+                            &loaded,
+                            &Options {
+                                threads,
+                                band_rows,
+                                ..Options::default()
+                            },
+                        );
+                        let differ = f
+                            .rgb
+                            .chunks(3)
+                            .zip(reference.rgb.chunks(3))
+                            .filter(|(a, b)| a != b)
+                            .count();
+                        assert_eq!(differ, 0, "{case}: pixels unlike the reference's");
+                        // Right of the edge, face 1 (nearer) wins.
+                        assert_eq!(f.pixel(7, 4), [0, 255, 0], "{case}");
+                        if samples == 1 {
+                            for &(i, j) in &on_ab {
+                                assert_eq!(
+                                    surfaces[(j * 16 + i) as usize],
+                                    Surface::Face(FaceId { model: 0, face: 0 }),
+                                    "{case}: pixel {i},{j} on the shared edge"
+                                );
+                                assert_eq!(f.pixel(i, j), [255, 0, 0], "{case}: pixel {i},{j}");
+                                seen += 1;
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+    assert_eq!(seen, 4 * 4 * 2 * 3 * on_ab.len());
+}
+
 #[test]
 fn models_in_order_break_ties_between_models() {
     let scene = head_on("").replace("ambient = [0.2, 0.2, 0.2]", "ambient = [1, 1, 1]")

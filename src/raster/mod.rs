@@ -51,7 +51,7 @@ impl Edge {
     }
 }
 
-/// What the rasterizer keeps of a triangle: 68 bytes, so that a frame's
+/// What the rasterizer keeps of a triangle: 84 bytes, so that a frame's
 /// setups stream through the cache. The edges are rebuilt from the
 /// vertices where they are used (a few integer operations); a tiny
 /// triangle's coverage is kept (`cover`), made once at setup.
@@ -75,6 +75,12 @@ pub struct Setup {
     /// (never 0: a tiny triangle that covers nothing is not set up); 0 for
     /// every other.
     pub cover: u32,
+    /// The vertices' `1/w` in `f32` (the order of `x` and `y`) where the
+    /// line of a top or left edge passes through a sample centre
+    /// ([`Setup::on_edges`]: a covered sample can lie exactly on that
+    /// edge, where its depth is [`Setup::depth_on_edge`]); `None` for
+    /// every other triangle.
+    pub edge_z: Option<[f32; 3]>,
 }
 
 /// The top bit of [`Setup::tag_back`].
@@ -144,6 +150,14 @@ pub fn setup(v: &[ScreenVertex; 3], grid: &Grid, tag: u32) -> Option<Setup> {
     x = [x[0], if back { x1 } else { x2 }, if back { x2 } else { x1 }];
     y = [y[0], if back { y1 } else { y2 }, if back { y2 } else { y1 }];
     let (cols, rows, small, whole) = bounds(x, y, grid)?;
+    let edge_z = if edges_meet_centres(x, y) {
+        let z = v.map(|t| t.inv_w);
+        let (z1, z2) = if back { (z[1], z[2]) } else { (z[2], z[1]) };
+        #[allow(clippy::cast_possible_truncation)]
+        Some([z[0], z1, z2].map(|d| d as f32))
+    } else {
+        None
+    };
     #[allow(clippy::cast_possible_truncation)]
     let mut st = Setup {
         // The bit budget (fixed.rs) keeps grid coordinates below 2^29.
@@ -154,6 +168,7 @@ pub fn setup(v: &[ScreenVertex; 3], grid: &Grid, tag: u32) -> Option<Setup> {
         inv_w: Plane::default(),
         tag_back: (tag & !BACK) | if back { BACK } else { 0 },
         cover: 0,
+        edge_z,
     };
     // A triangle whose bounds hold a few samples (most of a dense mesh's
     // far triangles) is tested against them now, exactly: if it covers
@@ -173,6 +188,56 @@ pub fn setup(v: &[ScreenVertex; 3], grid: &Grid, tag: u32) -> Option<Setup> {
         planes_off_screen(&basis, v, grid, (st.cols, st.rows), &inv_w.map(|d| [d]))[0]
     };
     Some(st)
+}
+
+/// Whether the line of some top or left edge of the triangle `(x, y)`
+/// (grid units, positive area) passes through a sample centre, so that a
+/// sample it covers can lie exactly on that edge (SCENE.md "Coverage and
+/// depth": there the depths of two triangles sharing the edge on the same
+/// side, a fold, are exactly equal, and the lower face index wins; the
+/// `f32` planes would round either way).
+///
+/// With centres at `(SUBPX c + SUBPX/2, SUBPX r + SUBPX/2)`, the function
+/// of the edge from A to B there is `SUBPX (dx r - dy c) + k`, `k = dx
+/// (SUBPX/2 - ay) - dy (SUBPX/2 - ax)`: zero for some integers `c, r`
+/// exactly when `SUBPX` divides `k` and `gcd(dx, dy)` divides `k /
+/// SUBPX`. Modulo `SUBPX` (256), `k` is `ax by - bx ay + 128 (ax + ay +
+/// bx + by)`: that first test, on the low bits of three cross products
+/// (wrapping) and of any edge, is most triangles' only cost.
+#[inline(always)]
+fn edges_meet_centres(x: [i64; 3], y: [i64; 3]) -> bool {
+    let low = |i: usize, j: usize| {
+        let cross = x[i]
+            .wrapping_mul(y[j])
+            .wrapping_sub(x[j].wrapping_mul(y[i]));
+        let half = ((x[i] ^ y[i] ^ x[j] ^ y[j]) & 1) * (SUBPX / 2);
+        cross.wrapping_add(half) & (SUBPX - 1)
+    };
+    let maybe = (low(0, 1) == 0) | (low(1, 2) == 0) | (low(2, 0) == 0);
+    maybe && edges_meet_centres_exactly(x, y)
+}
+
+/// The whole test of [`edges_meet_centres`], for the few triangles whose
+/// low bits pass.
+#[cold]
+#[inline(never)]
+fn edges_meet_centres_exactly(x: [i64; 3], y: [i64; 3]) -> bool {
+    [(0, 1), (1, 2), (2, 0)].into_iter().any(|(i, j)| {
+        let (dx, dy) = (x[j] - x[i], y[j] - y[i]);
+        let top_left = (dy < 0) || (dy == 0 && dx > 0);
+        // Exact: the bit budget keeps coordinates below 2^29.
+        let k = dx * (SUBPX / 2 - y[i]) - dy * (SUBPX / 2 - x[i]);
+        let g = gcd(dx.unsigned_abs(), dy.unsigned_abs());
+        top_left && k % SUBPX == 0 && g != 0 && (k / SUBPX).unsigned_abs() % g == 0
+    })
+}
+
+/// The greatest common divisor (Euclid); `gcd(0, 0) = 0`.
+fn gcd(mut a: u64, mut b: u64) -> u64 {
+    while b != 0 {
+        (a, b) = (b, a % b);
+    }
+    a
 }
 
 /// A triangle kept as its snapped vertices until it is needed (the direct
@@ -434,6 +499,95 @@ impl Setup {
             dy,
             bias: i64::from(!top_left),
         }
+    }
+
+    /// Whether a covered sample can lie exactly on a top or left edge
+    /// (see [`Setup::edge_z`]): such a triangle is drawn by
+    /// [`Band::draw`](span::Band::draw) with [`Setup::depth_on_edge`]
+    /// at those samples.
+    #[inline(always)]
+    pub fn on_edges(&self) -> bool {
+        self.edge_z.is_some()
+    }
+
+    /// The depth at the sample-grid point `(xx, yy)` on edge `k` (from
+    /// vertex `k` to vertex `k + 1`, as [`Setup::edges`]): `1/w`
+    /// interpolated along the edge alone, from its end first by position,
+    /// at the fraction of its length found by one division of exact
+    /// integers. Any triangle with that edge gets the same bits there, so
+    /// two that share it on the same side tie exactly, as their exact
+    /// planes do, and the draw order decides (SCENE.md "Coverage and
+    /// depth"). At a vertex it is that vertex's `1/w`. (The `1/w` are 0
+    /// for a triangle not [`Setup::on_edges`].)
+    pub fn depth_on_edge(&self, k: usize, xx: i64, yy: i64) -> f32 {
+        let z = self.edge_z.unwrap_or_default();
+        let (mut a, mut b) = (k % 3, (k + 1) % 3);
+        if (self.x[b], self.y[b]) < (self.x[a], self.y[a]) {
+            std::mem::swap(&mut a, &mut b);
+        }
+        let (ax, ay) = (i64::from(self.x[a]), i64::from(self.y[a]));
+        let (bx, by) = (i64::from(self.x[b]), i64::from(self.y[b]));
+        // Exact in f64: grid coordinates are below 2^29.
+        #[allow(clippy::cast_precision_loss)]
+        let t = if bx == ax {
+            (yy - ay) as f64 / (by - ay) as f64
+        } else {
+            (xx - ax) as f64 / (bx - ax) as f64
+        };
+        let (za, zb) = (f64::from(z[a]), f64::from(z[b]));
+        let z = if t == 0.0 {
+            za
+        } else if t == 1.0 {
+            zb
+        } else {
+            za * (1.0 - t) + zb * t
+        };
+        #[allow(clippy::cast_possible_truncation)]
+        let z = z as f32;
+        z
+    }
+
+    /// The depth of covered sample `(c, r)` given the plane's, `plane`:
+    /// [`Setup::depth_on_edge`] where the sample lies on a top or left
+    /// edge of an [`Setup::on_edges`] triangle, else `plane`.
+    #[inline]
+    pub fn depth_at(&self, edges: &[Edge; 3], c: i64, r: i64, plane: f32) -> f32 {
+        if !self.on_edges() {
+            return plane;
+        }
+        let (xx, yy) = (SUBPX * c + SUBPX / 2, SUBPX * r + SUBPX / 2);
+        for (k, e) in edges.iter().enumerate() {
+            if e.bias == 0 && e.at(xx, yy) == 0 {
+                return self.depth_on_edge(k, xx, yy);
+            }
+        }
+        plane
+    }
+
+    /// For row `r`'s span from column `lo` (of an [`Setup::on_edges`]
+    /// triangle): the top edge the whole row lies on, if any, and the left
+    /// edge the first sample lies on, if any. No other covered sample of
+    /// the row lies on a top or left edge: a left edge's function grows
+    /// along the row.
+    #[inline]
+    pub fn row_on_edges(
+        &self,
+        edges: &[Edge; 3],
+        r: i64,
+        lo: i64,
+    ) -> (Option<usize>, Option<usize>) {
+        let (xx, yy) = (SUBPX * lo + SUBPX / 2, SUBPX * r + SUBPX / 2);
+        let (mut whole, mut first) = (None, None);
+        for (k, e) in edges.iter().enumerate() {
+            if e.bias == 0 && e.at(xx, yy) == 0 {
+                if e.dy == 0 {
+                    whole = Some(k);
+                } else {
+                    first = Some(k);
+                }
+            }
+        }
+        (whole, first)
     }
 
     /// Whether the bounds are small enough for [`Setup::small_start`]:
@@ -765,6 +919,7 @@ mod tests {
             inv_w: Plane::default(),
             tag_back: 0,
             cover: 0,
+            edge_z: None,
         }
     }
 

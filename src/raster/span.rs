@@ -7,6 +7,7 @@
 use glam::{DVec3, Vec3};
 use wide::{f32x4, f32x8, i32x4};
 
+use super::fixed::SUBPX;
 use super::{Deferred, Grid, Setup, SmallEdges};
 use crate::light::{box_mean, clamp01, to_u8};
 
@@ -742,6 +743,8 @@ impl Band {
     ) {
         if let Some(shader) = immediate {
             self.draw_immediate(grid, setup, id, shader, stats);
+        } else if setup.on_edges() {
+            self.draw_on_edges(grid, setup, id, lazy, stats);
         } else if coverage == Coverage::Auto && setup.cover != 0 {
             // A setup has coverage exactly when it is tiny (a tiny one that
             // covers nothing is not set up).
@@ -777,7 +780,7 @@ impl Band {
             stats.tested += n as u64;
             for k in 0..n {
                 let c = lo + k as i64;
-                let z = plane.at_row(row_depth, grid.coord(c));
+                let z = setup.depth_at(&edges, c, r, plane.at_row(row_depth, grid.coord(c)));
                 if z > self.depth[o + k] {
                     self.depth[o + k] = z;
                     self.id[o + k] = id;
@@ -893,6 +896,93 @@ impl Band {
                     let c = lo.start % cols.max(1);
                     let v = f(grid.coord(i64::try_from(c).unwrap_or(0)), py);
                     for i in &mut self.id[lo] {
+                        if *i == PENDING {
+                            *i = v;
+                        }
+                    }
+                    payload = Some(v);
+                }
+            }
+        }
+    }
+
+    /// An [`Setup::on_edges`] triangle (any size): each row's exact span,
+    /// the samples on a top or left edge at [`Setup::depth_on_edge`] one
+    /// by one (a row's first, or a whole row on a top edge), the rest as
+    /// [`Band::draw_scan`] draws them.
+    #[cold]
+    #[inline(never)]
+    fn draw_on_edges(
+        &mut self,
+        grid: &Grid,
+        setup: &Setup,
+        id: u32,
+        mut lazy: Option<&mut dyn FnMut(f32, f32) -> u32>,
+        stats: &mut BandStats,
+    ) {
+        let cols = usize::try_from(self.cols).unwrap_or(0);
+        let edges = setup.edges();
+        let plane = setup.inv_w;
+        let mut payload = if lazy.is_some() { None } else { Some(id) };
+        for r in self.rows_of(setup) {
+            let Some((lo, hi)) = setup.span_with(&edges, r) else {
+                continue;
+            };
+            let py = grid.coord(r);
+            let row_depth = plane.row(py);
+            let base = usize::try_from(r - self.row0).unwrap_or(0) * cols;
+            let p = payload.unwrap_or(PENDING);
+            let (whole, first) = setup.row_on_edges(&edges, r, lo);
+            let (on, last) = match (whole, first) {
+                (Some(k), _) => (Some(k), hi),
+                (None, Some(k)) => (Some(k), lo),
+                (None, None) => (None, lo - 1),
+            };
+            let mut written = 0u32;
+            if let Some(k) = on {
+                let yy = SUBPX * r + SUBPX / 2;
+                for c in lo..=last {
+                    let z = setup.depth_on_edge(k, SUBPX * c + SUBPX / 2, yy);
+                    let o = base + usize::try_from(c).unwrap_or(0);
+                    let (Some(d), Some(i)) = (self.depth.get_mut(o), self.id.get_mut(o)) else {
+                        continue;
+                    };
+                    if z > *d {
+                        *d = z;
+                        *i = p;
+                        written += 1;
+                    }
+                }
+            }
+            let o = base + usize::try_from(last + 1).unwrap_or(0);
+            let len = usize::try_from(hi - last).unwrap_or(0);
+            #[allow(clippy::cast_possible_truncation)]
+            let rest = if len == 0 {
+                RowCount::default()
+            } else {
+                row_span_any(
+                    self.wide8,
+                    &mut self.depth[o..o + len],
+                    &mut self.id[o..o + len],
+                    RowDepth {
+                        c_lo: (last + 1) as i32,
+                        inv_samples: grid.inv_samples,
+                        row_depth,
+                        plane_a: plane.a,
+                        plane_x0: plane.x0,
+                        payload: p,
+                    },
+                )
+            };
+            written += rest.written;
+            stats.tested += u64::try_from(hi - lo + 1).unwrap_or(0);
+            stats.written += u64::from(written);
+            if payload.is_none() && written > 0 {
+                if let Some(f) = lazy.as_mut() {
+                    let v = f(grid.coord(lo), py);
+                    let from = base + usize::try_from(lo).unwrap_or(0);
+                    let to = base + usize::try_from(hi).unwrap_or(0);
+                    for i in &mut self.id[from..=to] {
                         if *i == PENDING {
                             *i = v;
                         }
@@ -1210,16 +1300,16 @@ impl Band {
             return false;
         }
         let plane = setup.inv_w;
-        let reaches = |o: usize, px: f32, row: f32| {
-            self.depth
-                .get(o)
-                .is_some_and(|&d| plane.at_row(row, px) >= d)
+        let edges = setup.edges();
+        let reaches = |o: usize, c: i64, r: i64, row: f32| {
+            self.depth.get(o).is_some_and(|&d| {
+                setup.depth_at(&edges, c, r, plane.at_row(row, grid.coord(c))) >= d
+            })
         };
         if setup.cover != 0 {
             return tiny_samples(setup, self.row0, self.cols, self.depth.len())
-                .any(|(o, c, r)| self.depth[o] <= plane.at(grid.coord(c), grid.coord(r)));
+                .any(|(o, c, r)| reaches(o, c, r, plane.row(grid.coord(r))));
         }
-        let edges = setup.edges();
         let width = usize::try_from(self.cols).unwrap_or(0);
         self.rows_of(setup).any(|r| {
             let Some((lo, hi)) = setup.span_with(&edges, r) else {
@@ -1227,7 +1317,7 @@ impl Band {
             };
             let row = plane.row(grid.coord(r));
             let base = usize::try_from(r - self.row0).unwrap_or(0) * width;
-            (lo..=hi).any(|c| reaches(base + usize::try_from(c).unwrap_or(0), grid.coord(c), row))
+            (lo..=hi).any(|c| reaches(base + usize::try_from(c).unwrap_or(0), c, r, row))
         })
     }
 
@@ -1258,7 +1348,7 @@ impl Band {
             let base = usize::try_from(r - self.row0).unwrap_or(0) * width;
             for c in lo..=hi {
                 let px = grid.coord(c);
-                let z = plane.at_row(row_depth, px);
+                let z = setup.depth_at(&edges, c, r, plane.at_row(row_depth, px));
                 let o = base + usize::try_from(c).unwrap_or(0);
                 let (Some(d), Some(i)) = (self.depth.get_mut(o), self.id.get_mut(o)) else {
                     continue;
@@ -2095,6 +2185,183 @@ mod tests {
         assert!(
             behind > 500 && drawn > 500 && ties > 500 && shown > 500,
             "{behind} behind, {drawn} drawn, {ties} ties, {shown} shown"
+        );
+    }
+
+    /// Two triangles that share an edge and lie on the same side of it (a
+    /// fold): at a sample exactly on that edge (a top or left edge of both,
+    /// so both cover it) their exact depths are equal, and every draw path
+    /// gives both the same bits there ([`Setup::depth_on_edge`]), so the
+    /// first drawn keeps it (SCENE.md "Coverage and depth"). Random folds,
+    /// tiny to large, whose shared edge runs through sample centres, at 1
+    /// to 4 samples a pixel; and the test that finds such triangles
+    /// ([`Setup::on_edges`]) against every covered sample of random ones.
+    #[test]
+    fn a_fold_ties_exactly_on_its_shared_edge_in_every_draw_path() {
+        let mut seed = 4242u64;
+        let mut rnd = |scale: f64| {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64 / (1u64 << 53) as f64) * scale
+        };
+        let (mut on_edge, mut folds, mut sizes) = (0usize, 0usize, [0usize; 3]);
+        for n in 0..2400 {
+            let s = [1u32, 2, 3, 4][n % 4];
+            let sf = f64::from(s);
+            let grid = Grid::new(64, 40, s);
+            let size = [1.5, 6.0, 30.0][n / 4 % 3];
+            // A and B at sample centres, B a whole number of samples from A.
+            let centre = |v: f64| ((v * sf).floor() + 0.5) / sf;
+            let a = (centre(4.0 + rnd(56.0)), centre(4.0 + rnd(32.0)));
+            let steps = (size * sf).ceil();
+            let (kx, ky) = (
+                (rnd(2.0 * steps) - steps).round(),
+                (rnd(2.0 * steps) - steps).round(),
+            );
+            let b = (a.0 + kx / sf, a.1 + ky / sf);
+            if kx == 0.0 && ky == 0.0 {
+                continue;
+            }
+            // Both apexes on one side of AB (its left normal), somewhere
+            // along it.
+            let len = (kx * kx + ky * ky).sqrt() / sf;
+            let normal = (-ky / sf / len, kx / sf / len);
+            let apex = |t: f64, h: f64| {
+                (
+                    a.0 + t * (b.0 - a.0) + h * normal.0,
+                    a.1 + t * (b.1 - a.1) + h * normal.1,
+                )
+            };
+            let (c1, c2) = (
+                apex(rnd(1.4) - 0.2, 0.05 + rnd(size)),
+                apex(rnd(1.4) - 0.2, 0.05 + rnd(size)),
+            );
+            let za = [0.2 + rnd(1.0), 0.2 + rnd(1.0)];
+            let vert = |p: (f64, f64), inv_w: f64| ScreenVertex {
+                x: SubPx::snap(p.0.clamp(0.0, 64.0)),
+                y: SubPx::snap(p.1.clamp(0.0, 40.0)),
+                inv_w,
+            };
+            // The nearer apex (1) and the farther (2), each in some vertex
+            // order (so either winding).
+            let mut v1 = [vert(a, za[0]), vert(b, za[1]), vert(c1, 2.0 + rnd(1.0))];
+            let mut v2 = [vert(a, za[0]), vert(b, za[1]), vert(c2, 0.01 + rnd(0.1))];
+            v1.rotate_left(n % 3);
+            if n % 5 < 2 {
+                v2.swap(0, 1);
+            }
+            let (Some(t1), Some(t2)) = (setup(&v1, &grid, 1), setup(&v2, &grid, 2)) else {
+                continue;
+            };
+            // The samples on AB that both cover.
+            let ax = SubPx::snap(a.0.clamp(0.0, 64.0)).0 * i64::from(s);
+            let ay = SubPx::snap(a.1.clamp(0.0, 40.0)).0 * i64::from(s);
+            let bx = SubPx::snap(b.0.clamp(0.0, 64.0)).0 * i64::from(s);
+            let by = SubPx::snap(b.1.clamp(0.0, 40.0)).0 * i64::from(s);
+            let mut shared = Vec::new();
+            for r in 0..grid.rows {
+                for c in 0..grid.cols {
+                    let (xx, yy) = (SUBPX * c + SUBPX / 2, SUBPX * r + SUBPX / 2);
+                    let on_ab = (bx - ax) * (yy - ay) - (by - ay) * (xx - ax) == 0;
+                    if on_ab && t1.covers(c, r) && t2.covers(c, r) {
+                        shared.push((c, r));
+                    }
+                }
+            }
+            folds += 1;
+            if shared.is_empty() {
+                continue;
+            }
+            assert!(t1.on_edges() && t2.on_edges(), "case {n}");
+            on_edge += shared.len();
+            sizes[n / 4 % 3] += 1;
+            let at = |band: &Band, (c, r): (i64, i64)| {
+                let o = usize::try_from(r * grid.cols + c).unwrap_or(0);
+                (band.depth[o], band.id[o])
+            };
+            // Each alone, then the farther first and the nearer second, in
+            // every path.
+            for path in 0..4 {
+                let draw = |band: &mut Band, t: &Setup, id: u32| {
+                    let mut st = BandStats::default();
+                    match path {
+                        0 | 1 => {
+                            let coverage = [Coverage::Auto, Coverage::Spans][path];
+                            band.draw::<NoShade>(&grid, t, id, None, None, coverage, &mut st);
+                            false
+                        }
+                        2 => {
+                            band.draw(&grid, t, id, None, Some(&NoShade), Coverage::Auto, &mut st);
+                            false
+                        }
+                        _ => band.draw_checking_ties(&grid, t, id, None, &mut st),
+                    }
+                };
+                let fresh = || {
+                    let mut band = Band::default();
+                    band.reset(0, grid.rows, grid.cols, path == 2, NONE);
+                    band
+                };
+                let (mut one, mut two, mut both) = (fresh(), fresh(), fresh());
+                draw(&mut one, &t1, 1);
+                draw(&mut two, &t2, 2);
+                draw(&mut both, &t2, 2);
+                let tie = draw(&mut both, &t1, 1);
+                for &p in &shared {
+                    let (z1, z2) = (at(&one, p).0, at(&two, p).0);
+                    assert_eq!(
+                        z1.to_bits(),
+                        z2.to_bits(),
+                        "case {n}, path {path}, at {p:?}"
+                    );
+                    assert_eq!(at(&both, p), (z2, 2), "case {n}, path {path}, at {p:?}");
+                }
+                assert!(path < 3 || tie, "case {n}: the tie is seen");
+                // Either drawn later would store nothing there, and may show.
+                assert!(
+                    one.would_show(&grid, &t2) && two.would_show(&grid, &t1),
+                    "case {n}"
+                );
+            }
+        }
+        assert!(
+            folds > 1500 && on_edge > 1000 && sizes.iter().all(|&k| k > 100),
+            "{folds} folds, {on_edge} shared samples on the edge, by size {sizes:?}"
+        );
+        // The test for such triangles misses none: any triangle with a
+        // covered sample on a top or left edge is `on_edges`. Vertices at
+        // random 1/256, on sample centres, and on half and quarter samples.
+        let mut found = 0;
+        for n in 0..40_000 {
+            let s = [1u32, 2, 3][n % 3];
+            let grid = Grid::new(24, 16, s);
+            let q = [256.0, 1.0, 2.0, 4.0][n / 3 % 4] * f64::from(s);
+            let off = if n / 3 % 4 == 1 { 0.5 } else { 0.0 };
+            let mut p = || ((rnd(24.0) * q).floor() + off) / q;
+            let v = [0; 3].map(|_| ScreenVertex {
+                x: SubPx::snap(p()),
+                y: SubPx::snap(p() * 16.0 / 24.0),
+                inv_w: 1.0,
+            });
+            let Some(t) = setup(&v, &grid, 0) else {
+                continue;
+            };
+            let edges = t.edges();
+            let on = (i64::from(t.rows.0)..=i64::from(t.rows.1)).any(|r| {
+                (i64::from(t.cols.0)..=i64::from(t.cols.1)).any(|c| {
+                    let (xx, yy) = (SUBPX * c + SUBPX / 2, SUBPX * r + SUBPX / 2);
+                    t.covers(c, r) && edges.iter().any(|e| e.bias == 0 && e.at(xx, yy) == 0)
+                })
+            });
+            if on {
+                found += 1;
+                assert!(t.on_edges(), "case {n}: {t:?}");
+            }
+        }
+        assert!(
+            found > 800,
+            "{found} triangles with a covered sample on an edge"
         );
     }
 }
