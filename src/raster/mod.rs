@@ -201,17 +201,16 @@ pub fn setup(v: &[ScreenVertex; 3], grid: &Grid, tag: u32) -> Option<Setup> {
 /// of the edge from A to B there is `SUBPX (dx r - dy c) + k`, `k = dx
 /// (SUBPX/2 - ay) - dy (SUBPX/2 - ax)`: zero for some integers `c, r`
 /// exactly when `SUBPX` divides `k` and `gcd(dx, dy)` divides `k /
-/// SUBPX`. Modulo `SUBPX` (256), `k` is `ax by - bx ay + 128 (ax + ay +
-/// bx + by)`: that first test, on the low bits of three cross products
-/// (wrapping) and of any edge, is most triangles' only cost.
+/// SUBPX`. And `k` is the cross product of A and B less `SUBPX/2` in
+/// each coordinate: that first test, on its low bits (wrapping), is most
+/// triangles' only cost.
 #[inline(always)]
 fn edges_meet_centres(x: [i64; 3], y: [i64; 3]) -> bool {
+    let (u, w) = (x.map(|a| a - SUBPX / 2), y.map(|a| a - SUBPX / 2));
     let low = |i: usize, j: usize| {
-        let cross = x[i]
-            .wrapping_mul(y[j])
-            .wrapping_sub(x[j].wrapping_mul(y[i]));
-        let half = ((x[i] ^ y[i] ^ x[j] ^ y[j]) & 1) * (SUBPX / 2);
-        cross.wrapping_add(half) & (SUBPX - 1)
+        u[i].wrapping_mul(w[j])
+            .wrapping_sub(u[j].wrapping_mul(w[i]))
+            & (SUBPX - 1)
     };
     let maybe = (low(0, 1) == 0) | (low(1, 2) == 0) | (low(2, 0) == 0);
     maybe && edges_meet_centres_exactly(x, y)

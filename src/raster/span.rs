@@ -743,12 +743,16 @@ impl Band {
     ) {
         if let Some(shader) = immediate {
             self.draw_immediate(grid, setup, id, shader, stats);
-        } else if setup.on_edges() {
-            self.draw_on_edges(grid, setup, id, lazy, stats);
         } else if coverage == Coverage::Auto && setup.cover != 0 {
             // A setup has coverage exactly when it is tiny (a tiny one that
             // covers nothing is not set up).
-            self.draw_tiny(grid, setup, id, lazy, stats);
+            if setup.on_edges() {
+                self.draw_tiny::<true>(grid, setup, id, lazy, stats);
+            } else {
+                self.draw_tiny::<false>(grid, setup, id, lazy, stats);
+            }
+        } else if setup.on_edges() {
+            self.draw_on_edges(grid, setup, id, lazy, stats);
         } else {
             self.draw_rows(grid, setup, id, lazy, coverage, stats);
         }
@@ -906,7 +910,7 @@ impl Band {
         }
     }
 
-    /// An [`Setup::on_edges`] triangle (any size): each row's exact span,
+    /// An [`Setup::on_edges`] triangle that is not tiny: each row's exact span,
     /// the samples on a top or left edge at [`Setup::depth_on_edge`] one
     /// by one (a row's first, or a whole row on a top edge), the rest as
     /// [`Band::draw_scan`] draws them.
@@ -994,9 +998,10 @@ impl Band {
     }
 
     /// A [`Setup::is_tiny`] triangle: each covered sample of its bounds
-    /// depth-tested on its own.
+    /// depth-tested on its own (`ON_EDGES`: an [`Setup::on_edges`] one,
+    /// each depth by [`Setup::depth_at`]).
     #[inline(never)]
-    fn draw_tiny(
+    fn draw_tiny<const ON_EDGES: bool>(
         &mut self,
         grid: &Grid,
         setup: &Setup,
@@ -1019,7 +1024,10 @@ impl Band {
             mask &= mask - 1;
             let (r, c) = (i64::from(k >> shift), i64::from(k & ((1 << shift) - 1)));
             let (px, py) = (grid.coord(c0 + c), grid.coord(r0 + r));
-            let z = plane.row(py) + plane.a * (px - plane.x0);
+            let mut z = plane.row(py) + plane.a * (px - plane.x0);
+            if ON_EDGES {
+                z = setup.depth_at(&setup.edges(), c0 + c, r0 + r, z);
+            }
             let Ok(o) = usize::try_from(base + r * self.cols + c) else {
                 continue;
             };
