@@ -1331,8 +1331,8 @@ impl Band {
 
     /// Draws `setup` in this band as [`Band::draw`] would (the same
     /// samples, depths and payloads: exact spans, each sample's depth by
-    /// [`Plane::at_row`](super::plane::Plane::at_row)), one sample at a
-    /// time; returns whether some covered sample's depth equalled the
+    /// [`Plane::at_row`](super::plane::Plane::at_row), or on an edge by
+    /// [`Setup::depth_at`]), one sample at a time; returns whether some covered sample's depth equalled the
     /// depth held, a tie that the draw order decides.
     pub fn draw_checking_ties(
         &mut self,
