@@ -298,6 +298,17 @@ impl RowDepth {
     }
 }
 
+/// Gives the winners of a row that took [`PENDING`] (before the lazy
+/// payload was known) the payload `v`.
+#[inline(always)]
+fn settle_pending(ids: &mut [u32], v: u32) {
+    for i in ids {
+        if *i == PENDING {
+            *i = v;
+        }
+    }
+}
+
 /// The depth loop of one row of a small triangle: every sample of the
 /// bounds, inside where the three 32-bit edge functions are non-negative
 /// (`e` holds `E - bias` at the first sample and steps by `step`), then
@@ -899,11 +910,7 @@ impl Band {
                 if let Some(f) = lazy.as_mut() {
                     let c = lo.start % cols.max(1);
                     let v = f(grid.coord(i64::try_from(c).unwrap_or(0)), py);
-                    for i in &mut self.id[lo] {
-                        if *i == PENDING {
-                            *i = v;
-                        }
-                    }
+                    settle_pending(&mut self.id[lo], v);
                     payload = Some(v);
                 }
             }
@@ -986,11 +993,7 @@ impl Band {
                     let v = f(grid.coord(lo), py);
                     let from = base + usize::try_from(lo).unwrap_or(0);
                     let to = base + usize::try_from(hi).unwrap_or(0);
-                    for i in &mut self.id[from..=to] {
-                        if *i == PENDING {
-                            *i = v;
-                        }
-                    }
+                    settle_pending(&mut self.id[from..=to], v);
                     payload = Some(v);
                 }
             }
@@ -1105,11 +1108,7 @@ impl Band {
             if payload.is_none() && won {
                 if let Some(f) = lazy.as_mut() {
                     let v = f(grid.coord(i64::from(setup.cols.0)), py);
-                    for i in ids.iter_mut() {
-                        if *i == PENDING {
-                            *i = v;
-                        }
-                    }
+                    settle_pending(ids, v);
                     payload = Some(v);
                 }
             }
