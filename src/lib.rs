@@ -9,7 +9,7 @@
 //!   -> transform.rs  world_from_model (T*R*S*F), normal matrix, view_from_world, clip_from_view
 //!   -> prepare.rs    WorldFace (normal, centroid, material), triangulation, vertex normals, cull facts
 //!   -> clip.rs       ClipVertex: near/far + guard-band clipping in homogeneous space
-//!   -> raster/       68-byte Setup once a triangle; exact coverage (top-left rule); z-buffer
+//!   -> raster/       84-byte Setup once a triangle; exact coverage (top-left rule); z-buffer
 //!        fixed.rs    sub-pixel newtype, snapping, exact integer division
 //!        plane.rs    a*x + b*y + c planes, perspective-correct interpolation
 //!        span.rs     the hot loops (wide SIMD): small triangles as 4/8-lane blocks of

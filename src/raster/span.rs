@@ -917,10 +917,10 @@ impl Band {
         }
     }
 
-    /// An [`Setup::on_edges`] triangle that is not tiny: each row's exact span,
-    /// the samples on a top or left edge at [`Setup::depth_on_edge`] one
-    /// by one (a row's first, or a whole row on a top edge), the rest as
-    /// [`Band::draw_scan`] draws them.
+    /// An [`Setup::on_edges`] triangle that is not tiny: each row's exact
+    /// span, the samples on a top or left edge at [`Setup::depth_on_edge`]
+    /// one by one (a row's first, or a whole row on a top edge), the rest
+    /// as [`Band::draw_scan`] draws them.
     #[cold]
     #[inline(never)]
     fn draw_on_edges(
@@ -1185,7 +1185,12 @@ impl Band {
     /// drawn, so a `true` stays true.
     ///
     /// The bound is [`Plane::bound_above`](super::plane::Plane::bound_above)
-    /// over the bounds' corners. A non-finite plane is never behind.
+    /// over the bounds' corners, and for an [`Setup::on_edges`] triangle at
+    /// least its vertices' largest `f32` depth, above every
+    /// [`Setup::depth_on_edge`] (which is near the exact plane, not the
+    /// rounded one: at subnormal depths the rounded gradients can put the
+    /// plane's bound below a vertex's own value). A non-finite plane is
+    /// never behind.
     pub fn is_behind(&mut self, grid: &Grid, setup: &Setup) -> bool {
         let rows = self.rows_of(setup);
         if rows.is_empty() {
@@ -1193,10 +1198,17 @@ impl Band {
             return true;
         }
         let (c0, c1) = (i64::from(setup.cols.0), i64::from(setup.cols.1));
-        let bound = setup.inv_w.bound_above(
+        let mut bound = setup.inv_w.bound_above(
             (grid.coord(c0), grid.coord(c1)),
             (grid.coord(rows.start), grid.coord(rows.end - 1)),
         );
+        if let Some(z) = setup.edge_z {
+            // Not `f64::max`, which would make a NaN bound a number.
+            let top = f64::from(z[0].max(z[1]).max(z[2]));
+            if top > bound {
+                bound = top;
+            }
+        }
         if setup.cover != 0 {
             // A tiny triangle's own samples. `!(bound < d)`, not
             // `d <= bound`: a NaN bound is never behind.
@@ -2369,6 +2381,116 @@ mod tests {
         assert!(
             found > 800,
             "{found} triangles with a covered sample on an edge"
+        );
+    }
+
+    /// At subnormal depths (`far` near f32's largest, so `1/w` near
+    /// 3e-39) a vertex's own depth, which [`Setup::depth_on_edge`] gives a
+    /// sample on it, can lie above [`Plane::bound_above`] of the rounded
+    /// plane: [`Band::is_behind`] must not call such a triangle hidden
+    /// (the code review's case: the middle vertex, between two left
+    /// edges, 22 * 2^-149 above the plane's bound, behind a wall just
+    /// below it). Then random on-edge triangles at such depths: whenever
+    /// `would_show` says no, drawing stores nothing.
+    #[test]
+    fn a_vertex_depth_above_the_planes_bound_is_never_behind() {
+        let grid = Grid::new(512, 512, 1);
+        let v = |x: i64, y: i64, inv_w: f64| ScreenVertex {
+            x: SubPx(x),
+            y: SubPx(y),
+            inv_w,
+        };
+        let wall = |band: &mut Band, depth: f64| {
+            let (w, h) = (512 * 256, 512 * 256);
+            for t in [[(0, 0), (w, 0), (w, h)], [(0, 0), (w, h), (0, h)]] {
+                let t = t.map(|(x, y)| v(x, y, depth));
+                let s = setup(&t, &grid, 9).expect("the wall covers the grid");
+                band.draw::<NoShade>(
+                    &grid,
+                    &s,
+                    9,
+                    None,
+                    None,
+                    Coverage::Auto,
+                    &mut BandStats::default(),
+                );
+            }
+        };
+        let tri = [
+            v(40576, 29824, 9.256568072791637e-39),
+            v(40576, 68480, 1.033897876438506e-38),
+            v(89222, 68675, 4.841500514606925e-39),
+        ];
+        let t = setup(&tri, &grid, 1).expect("covers samples");
+        assert!(t.on_edges());
+        let mut band = Band::default();
+        band.reset(0, grid.rows, grid.cols, false, NONE);
+        wall(&mut band, 1.033896e-38);
+        assert!(!band.is_behind(&grid, &t) && band.would_show(&grid, &t));
+        let o = (267 * 512 + 158) as usize;
+        let before = band.depth[o];
+        band.draw::<NoShade>(
+            &grid,
+            &t,
+            1,
+            None,
+            None,
+            Coverage::Auto,
+            &mut BandStats::default(),
+        );
+        assert!(
+            band.depth[o] > before && band.id[o] == 1,
+            "the vertex's sample is stored"
+        );
+
+        let mut seed = 77u64;
+        let mut rnd = |scale: f64| {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64 / (1u64 << 53) as f64) * scale
+        };
+        let (mut hidden, mut shown) = (0, 0);
+        for n in 0..3000 {
+            // Vertices on sample centres (so edges meet them), depths
+            // near 3e-39..1.2e-38.
+            let centre = |p: f64| (p.floor() + 0.5) * 256.0;
+            let tri = [0; 3].map(|_| {
+                v(
+                    centre(rnd(200.0)) as i64,
+                    centre(rnd(200.0)) as i64,
+                    3e-39 + rnd(9e-39),
+                )
+            });
+            let Some(t) = setup(&tri, &grid, 1) else {
+                continue;
+            };
+            let top = tri.iter().map(|p| p.inv_w).fold(0.0, f64::max);
+            let mut band = Band::default();
+            band.reset(0, grid.rows, grid.cols, false, NONE);
+            wall(&mut band, top * (1.0 - rnd(4e-6)));
+            let shows = band.would_show(&grid, &t);
+            let mut drawn = band.clone();
+            drawn.draw::<NoShade>(
+                &grid,
+                &t,
+                1,
+                None,
+                None,
+                Coverage::Auto,
+                &mut BandStats::default(),
+            );
+            let stored = drawn.id.contains(&1);
+            assert!(shows || !stored, "case {n}: proven hidden, yet drawn");
+            if shows {
+                shown += 1
+            } else {
+                hidden += 1
+            }
+        }
+        assert!(
+            hidden > 100 && shown > 100,
+            "{hidden} hidden, {shown} shown"
         );
     }
 }
