@@ -2212,8 +2212,8 @@ mod tests {
     /// so both cover it) their exact depths are equal, and every draw path
     /// gives both the same bits there ([`Setup::depth_on_edge`]), so the
     /// first drawn keeps it (SCENE.md "Coverage and depth"). Random folds,
-    /// tiny to large, whose shared edge runs through sample centres, at 1
-    /// to 4 samples a pixel; and the test that finds such triangles
+    /// tiny to large (apexes up to 40 pixels off screen), whose shared edge
+    /// runs through sample centres, at 1 to 4, 8 and 16 samples a pixel; and the test that finds such triangles
     /// ([`Setup::on_edges`]) against every covered sample of random ones.
     #[test]
     fn a_fold_ties_exactly_on_its_shared_edge_in_every_draw_path() {
@@ -2225,14 +2225,18 @@ mod tests {
             ((seed >> 11) as f64 / (1u64 << 53) as f64) * scale
         };
         let (mut on_edge, mut folds, mut sizes) = (0usize, 0usize, [0usize; 3]);
-        for n in 0..2400 {
-            let s = [1u32, 2, 3, 4][n % 4];
+        for n in 0..3600 {
+            let s = [1u32, 2, 3, 4, 8, 16][n % 6];
             let sf = f64::from(s);
-            let grid = Grid::new(64, 40, s);
-            let size = [1.5, 6.0, 30.0][n / 4 % 3];
+            // A smaller frame at 8 and 16 samples, where the apexes of the
+            // larger folds lie off screen (planes anchored there).
+            let (w, h) = if s > 4 { (16.0, 10.0) } else { (64.0, 40.0) };
+            #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+            let grid = Grid::new(w as u32, h as u32, s);
+            let size = [1.5, 6.0, 30.0][n / 6 % 3];
             // A and B at sample centres, B a whole number of samples from A.
             let centre = |v: f64| ((v * sf).floor() + 0.5) / sf;
-            let a = (centre(4.0 + rnd(56.0)), centre(4.0 + rnd(32.0)));
+            let a = (centre(2.0 + rnd(w - 4.0)), centre(2.0 + rnd(h - 4.0)));
             let steps = (size * sf).ceil();
             let (kx, ky) = (
                 (rnd(2.0 * steps) - steps).round(),
@@ -2258,8 +2262,8 @@ mod tests {
             );
             let za = [0.2 + rnd(1.0), 0.2 + rnd(1.0)];
             let vert = |p: (f64, f64), inv_w: f64| ScreenVertex {
-                x: SubPx::snap(p.0.clamp(0.0, 64.0)),
-                y: SubPx::snap(p.1.clamp(0.0, 40.0)),
+                x: SubPx::snap(p.0.clamp(-40.0, w + 40.0)),
+                y: SubPx::snap(p.1.clamp(-40.0, h + 40.0)),
                 inv_w,
             };
             // The nearer apex (1) and the farther (2), each in some vertex
@@ -2274,10 +2278,9 @@ mod tests {
                 continue;
             };
             // The samples on AB that both cover.
-            let ax = SubPx::snap(a.0.clamp(0.0, 64.0)).0 * i64::from(s);
-            let ay = SubPx::snap(a.1.clamp(0.0, 40.0)).0 * i64::from(s);
-            let bx = SubPx::snap(b.0.clamp(0.0, 64.0)).0 * i64::from(s);
-            let by = SubPx::snap(b.1.clamp(0.0, 40.0)).0 * i64::from(s);
+            // (`v2` keeps A and B first, in either order.)
+            let (ax, ay) = (v2[0].x.0 * i64::from(s), v2[0].y.0 * i64::from(s));
+            let (bx, by) = (v2[1].x.0 * i64::from(s), v2[1].y.0 * i64::from(s));
             let mut shared = Vec::new();
             for r in 0..grid.rows {
                 for c in 0..grid.cols {
@@ -2294,7 +2297,7 @@ mod tests {
             }
             assert!(t1.on_edges() && t2.on_edges(), "case {n}");
             on_edge += shared.len();
-            sizes[n / 4 % 3] += 1;
+            sizes[n / 6 % 3] += 1;
             let at = |band: &Band, (c, r): (i64, i64)| {
                 let o = usize::try_from(r * grid.cols + c).unwrap_or(0);
                 (band.depth[o], band.id[o])
