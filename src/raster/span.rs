@@ -763,7 +763,7 @@ impl Band {
                 self.draw_tiny::<false>(grid, setup, id, lazy, stats);
             }
         } else if setup.on_edges() {
-            self.draw_on_edges(grid, setup, id, lazy, stats);
+            self.draw_scan::<false, true>(grid, setup, id, lazy, stats);
         } else {
             self.draw_rows(grid, setup, id, lazy, coverage, stats);
         }
@@ -831,18 +831,22 @@ impl Band {
                 self.draw_small::<2>(grid, setup, id, lazy, stats);
                 return;
             }
-            self.draw_scan::<true>(grid, setup, id, lazy, stats);
+            self.draw_scan::<true, false>(grid, setup, id, lazy, stats);
         } else {
-            self.draw_scan::<false>(grid, setup, id, lazy, stats);
+            self.draw_scan::<false, false>(grid, setup, id, lazy, stats);
         }
     }
 
     /// The rows one at a time: a small triangle's whole bounds
     /// (`SMALL`, 32-bit edge functions) or each row's exact span. Each
     /// variant is compiled on its own, so neither loop carries the other's
-    /// registers.
+    /// registers. `ON_EDGES` (with spans, for an [`Setup::on_edges`]
+    /// triangle that is not tiny): a span's samples on a top or left edge
+    /// (its first, or a whole row on a top edge) are drawn one by one at
+    /// [`Setup::depth_on_edge`] ([`Band::draw_on_edge`]), the rest as
+    /// usual.
     #[inline(never)]
-    fn draw_scan<const SMALL: bool>(
+    fn draw_scan<const SMALL: bool, const ON_EDGES: bool>(
         &mut self,
         grid: &Grid,
         setup: &Setup,
@@ -894,13 +898,34 @@ impl Band {
                     };
                     let o = base + usize::try_from(lo).unwrap_or(0);
                     let len = usize::try_from(hi - lo + 1).unwrap_or(0);
+                    // The samples on an edge first: through `last`.
+                    let (last, on_edge) = match ON_EDGES.then(|| setup.row_on_edges(&edges, r, lo))
+                    {
+                        Some((Some(k), _)) => {
+                            (hi, self.draw_on_edge(setup, k, r, (lo, hi), base, p))
+                        }
+                        Some((None, Some(k))) => {
+                            (lo, self.draw_on_edge(setup, k, r, (lo, lo), base, p))
+                        }
+                        _ => (lo - 1, 0),
+                    };
+                    let done = usize::try_from(last + 1 - lo).unwrap_or(0);
                     #[allow(clippy::cast_possible_truncation)]
-                    let n = row_span_any(
-                        self.wide8,
-                        &mut self.depth[o..o + len],
-                        &mut self.id[o..o + len],
-                        row(lo as i32),
-                    );
+                    let mut n = if done < len {
+                        row_span_any(
+                            self.wide8,
+                            &mut self.depth[o + done..o + len],
+                            &mut self.id[o + done..o + len],
+                            row((last + 1) as i32),
+                        )
+                    } else {
+                        RowCount::default()
+                    };
+                    #[allow(clippy::cast_possible_truncation)]
+                    {
+                        n.tested = len as u32;
+                    }
+                    n.written += on_edge;
                     (o..o + len, n)
                 }
             };
@@ -917,87 +942,35 @@ impl Band {
         }
     }
 
-    /// An [`Setup::on_edges`] triangle that is not tiny: each row's exact
-    /// span, the samples on a top or left edge at [`Setup::depth_on_edge`]
-    /// one by one (a row's first, or a whole row on a top edge), the rest
-    /// as [`Band::draw_scan`] draws them.
-    #[cold]
-    #[inline(never)]
-    fn draw_on_edges(
+    /// The samples `lo..=last` of row `r` (band offset `base`), which lie
+    /// on edge `k` of an [`Setup::on_edges`] triangle, one by one at
+    /// [`Setup::depth_on_edge`]; a winner takes `payload`. Returns how
+    /// many won.
+    #[inline(always)]
+    fn draw_on_edge(
         &mut self,
-        grid: &Grid,
         setup: &Setup,
-        id: u32,
-        mut lazy: Option<&mut dyn FnMut(f32, f32) -> u32>,
-        stats: &mut BandStats,
-    ) {
-        let cols = usize::try_from(self.cols).unwrap_or(0);
-        let edges = setup.edges();
-        let plane = setup.inv_w;
-        let mut payload = if lazy.is_some() { None } else { Some(id) };
-        for r in self.rows_of(setup) {
-            let Some((lo, hi)) = setup.span_with(&edges, r) else {
+        k: usize,
+        r: i64,
+        (lo, last): (i64, i64),
+        base: usize,
+        payload: u32,
+    ) -> u32 {
+        let yy = SUBPX * r + SUBPX / 2;
+        let mut written = 0;
+        for c in lo..=last {
+            let z = setup.depth_on_edge(k, SUBPX * c + SUBPX / 2, yy);
+            let o = base + usize::try_from(c).unwrap_or(0);
+            let (Some(d), Some(i)) = (self.depth.get_mut(o), self.id.get_mut(o)) else {
                 continue;
             };
-            let py = grid.coord(r);
-            let row_depth = plane.row(py);
-            let base = usize::try_from(r - self.row0).unwrap_or(0) * cols;
-            let p = payload.unwrap_or(PENDING);
-            let (whole, first) = setup.row_on_edges(&edges, r, lo);
-            let (on, last) = match (whole, first) {
-                (Some(k), _) => (Some(k), hi),
-                (None, Some(k)) => (Some(k), lo),
-                (None, None) => (None, lo - 1),
-            };
-            let mut written = 0u32;
-            if let Some(k) = on {
-                let yy = SUBPX * r + SUBPX / 2;
-                for c in lo..=last {
-                    let z = setup.depth_on_edge(k, SUBPX * c + SUBPX / 2, yy);
-                    let o = base + usize::try_from(c).unwrap_or(0);
-                    let (Some(d), Some(i)) = (self.depth.get_mut(o), self.id.get_mut(o)) else {
-                        continue;
-                    };
-                    if z > *d {
-                        *d = z;
-                        *i = p;
-                        written += 1;
-                    }
-                }
-            }
-            let o = base + usize::try_from(last + 1).unwrap_or(0);
-            let len = usize::try_from(hi - last).unwrap_or(0);
-            #[allow(clippy::cast_possible_truncation)]
-            let rest = if len == 0 {
-                RowCount::default()
-            } else {
-                row_span_any(
-                    self.wide8,
-                    &mut self.depth[o..o + len],
-                    &mut self.id[o..o + len],
-                    RowDepth {
-                        c_lo: (last + 1) as i32,
-                        inv_samples: grid.inv_samples,
-                        row_depth,
-                        plane_a: plane.a,
-                        plane_x0: plane.x0,
-                        payload: p,
-                    },
-                )
-            };
-            written += rest.written;
-            stats.tested += u64::try_from(hi - lo + 1).unwrap_or(0);
-            stats.written += u64::from(written);
-            if payload.is_none() && written > 0 {
-                if let Some(f) = lazy.as_mut() {
-                    let v = f(grid.coord(lo), py);
-                    let from = base + usize::try_from(lo).unwrap_or(0);
-                    let to = base + usize::try_from(hi).unwrap_or(0);
-                    settle_pending(&mut self.id[from..=to], v);
-                    payload = Some(v);
-                }
+            if z > *d {
+                *d = z;
+                *i = payload;
+                written += 1;
             }
         }
+        written
     }
 
     /// A [`Setup::is_tiny`] triangle: each covered sample of its bounds
