@@ -2190,13 +2190,7 @@ mod tests {
     /// ([`Setup::on_edges`]) against every covered sample of random ones.
     #[test]
     fn a_fold_ties_exactly_on_its_shared_edge_in_every_draw_path() {
-        let mut seed = 4242u64;
-        let mut rnd = |scale: f64| {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((seed >> 11) as f64 / (1u64 << 53) as f64) * scale
-        };
+        let mut rnd = uniform(4242);
         let (mut on_edge, mut folds, mut sizes) = (0usize, 0usize, [0usize; 3]);
         for n in 0..3600 {
             let s = [1u32, 2, 3, 4, 8, 16][n % 6];
@@ -2419,13 +2413,7 @@ mod tests {
             "the vertex's sample is stored"
         );
 
-        let mut seed = 77u64;
-        let mut rnd = |scale: f64| {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((seed >> 11) as f64 / (1u64 << 53) as f64) * scale
-        };
+        let mut rnd = uniform(77);
         let (mut hidden, mut shown) = (0, 0);
         for n in 0..3000 {
             // Vertices on sample centres (so edges meet them), depths
