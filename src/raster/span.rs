@@ -986,6 +986,8 @@ impl Band {
         stats: &mut BandStats,
     ) {
         let plane = setup.inv_w;
+        // Used only `ON_EDGES` (else optimised away).
+        let edges = setup.edges();
         let mut payload = if lazy.is_some() { None } else { Some(id) };
         let (c0, r0) = (i64::from(setup.cols.0), i64::from(setup.rows.0));
         let shift = setup.tiny_shift();
@@ -1002,7 +1004,7 @@ impl Band {
             let (px, py) = (grid.coord(c0 + c), grid.coord(r0 + r));
             let mut z = plane.row(py) + plane.a * (px - plane.x0);
             if ON_EDGES {
-                z = setup.depth_at(&setup.edges(), c0 + c, r0 + r, z);
+                z = setup.depth_at(&edges, c0 + c, r0 + r, z);
             }
             let Ok(o) = usize::try_from(base + r * self.cols + c) else {
                 continue;
